@@ -13,7 +13,10 @@ likelihood on the specimens, stratified bootstrap with seed 0 for the 95 % inter
   (also printed).
 
 DEM extras: ``repro_dem_phi_zstar.png`` (Phi and Z* of the prepared samples against L, Table S1
-bands) and ``repro_dem_curves.png`` (the stress-strain curves of sample 0 at every size).
+bands), ``repro_dem_curves.png`` (the stress-strain curves of sample 0 at every size) and the
+strength-reading check: the same fits with the strength read as the peak of q over the first
+``--window`` of axial strain (default 3 %) from the stored curves, ``repro_dem_window_fit.json``
+and ``repro_dem_window_fit.png``.
 Lattice extras: ``repro_lattice_lengths.png`` (L_A and L_B against the disorder, with the SI's
 L ~ (disorder)^nu slope from the fitted nu).
 """
@@ -180,6 +183,60 @@ def dem_curves_figure(store_dir: Path, frame: pd.DataFrame) -> None:
     plt.close(fig)
 
 
+def windowed_strengths(store_dir: Path, frame: pd.DataFrame, window: float) -> pd.DataFrame:
+    """The samples of ``frame`` with ``strength`` replaced by max q over axial strain <= window."""
+    store = Store.open(store_dir)
+    try:
+        peaks = []
+        for row in frame.itertuples():
+            c = store.curves(row.params_hash, int(row.size), int(row.index))
+            if c is None:
+                raise InputError(f"{store_dir}: sample {row.group} L={row.size} #{row.index} "
+                                 f"has no stored curve")
+            peaks.append(float(c.q[c.axial_strain <= window].max()))
+    finally:
+        store.close()
+    out = frame.copy()
+    out["strength"] = peaks
+    return out
+
+
+def dem_window_fits(store_dir: Path, frame: pd.DataFrame, window: float, bootstrap: int) -> dict:
+    """Fit every law to the windowed strengths of each protocol (as :func:`fit_store`)."""
+    from sizeeffect.scaling import SizeData, fit_laws
+
+    early = windowed_strengths(store_dir, frame, window)
+    fits = {}
+    for label, sub in early.groupby("group", sort=True):
+        data = SizeData.from_frame(sub.reset_index(drop=True), "size", "strength",
+                                   f"{store_dir} [group {label}, peak over {window:.0%}]")
+        fits[label] = (fit_laws(data, "all", "mle", bootstrap, 0, 2.0), {})
+    doc = {"group_col": "group", "window": window,
+           "groups": {k: rep.to_json(include_bootstrap=False) for k, (rep, _) in fits.items()}}
+    (DATA / "repro_dem_window_fit.json").write_text(json.dumps(doc, indent=1, default=float))
+    plot_reports({k: rep for k, (rep, _) in fits.items()}, FIG / "repro_dem_window_fit.png")
+    return fits
+
+
+def mean_rows(fits: dict, fits_window: dict, s1: pd.DataFrame | None) -> list[list]:
+    """Mean strength at the smallest and largest L: whole test, first window, and Table S1's
+    law sigma_inf + A L^(-1/nu) at the same L."""
+    rows = []
+    for label, (rep, _) in fits.items():
+        proto = group_value(label, "protocol")
+        d, w = rep.data, fits_window[label][0].data
+        lo, hi = d.sizes.min(), d.sizes.max()
+        m, mw = dict(zip(d.sizes, d.mean)), dict(zip(w.sizes, w.mean))
+        ref = "—"
+        if s1 is not None and proto in s1.index:
+            r = s1.loc[proto]
+            law = [r.sigma_inf_over_sigma3 + r.A * size ** (-1.0 / r.nu_FS) for size in (lo, hi)]
+            ref = f"{law[0]:.3f} / {law[1]:.3f}"
+        rows.append([proto, f"{lo:g} / {hi:g}", f"{m[lo]:.3f} / {m[hi]:.3f}",
+                     f"{mw[lo]:.3f} / {mw[hi]:.3f}", ref])
+    return rows
+
+
 # ---- lattice extras ----------------------------------------------------------------------
 def _finite(v) -> float:
     return float(v) if v is not None and np.isfinite(v) else float("nan")
@@ -242,6 +299,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bootstrap", type=int, default=200)
     ap.add_argument("--only", nargs="+", choices=STORES, default=list(STORES))
+    ap.add_argument("--window", type=float, default=0.03,
+                    help="axial strain of the DEM strength-reading check (default 0.03)")
     a = ap.parse_args(argv)
     s1 = table_s1()
     out = []
@@ -269,7 +328,16 @@ def main(argv=None):
         out.append(md_table(header, fit_rows(fits, s1, key)) + "\n")
         out.append(md_table(["group", "preferred", "ΔAIC of the others"],
                             comparison_rows(fits)) + "\n")
-        if name != "dem":
+        if name == "dem":
+            early = dem_window_fits(store, frame, a.window, a.bootstrap)
+            out.append(f"### DEM, strength read as the peak of q over the first {a.window:.0%}\n")
+            out.append(md_table(header, fit_rows(early, s1, key)) + "\n")
+            out.append(md_table(["group", "preferred", "ΔAIC of the others"],
+                                comparison_rows(early)) + "\n")
+            out.append(md_table(["protocol", "L", "mean strength, whole test",
+                                 f"mean strength, first {a.window:.0%}", "Table S1 law"],
+                                mean_rows(fits, early, s1)) + "\n")
+        else:
             lattice[name] = fits
     if lattice:
         out.append("## lattice length scales against the disorder\n")
