@@ -193,7 +193,7 @@ def windowed_strengths(store_dir: Path, frame: pd.DataFrame, window: float) -> p
             if c is None:
                 raise InputError(f"{store_dir}: sample {row.group} L={row.size} #{row.index} "
                                  f"has no stored curve")
-            peaks.append(float(c.q[c.axial_strain <= window].max()))
+            peaks.append(float(c.q[c.axial_strain <= window + 1e-12].max()))
     finally:
         store.close()
     out = frame.copy()
