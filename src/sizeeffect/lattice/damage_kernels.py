@@ -50,13 +50,6 @@ def update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
             if F > fmax:
                 fmax, imax = F, y * L + x
     return imax, fmax
-    y = imax
-    rx, ry, rk = X[y], Y[y], K[y]
-    for x in range(L):
-        F = (c1 + rx[x] - ry[x]) * load - (p * (c2 + rx[x] + ry[x]) + rk[x])
-        if F == fmax:
-            return y * L + x, fmax
-    return -1, fmax
 
 
 @njit(cache=True)
