@@ -137,6 +137,21 @@ def test_blow_up_names_step_and_cause():
     assert isinstance(info.value, InputError)
 
 
+def test_large_quasi_static_overlaps_are_not_a_blow_up():
+    """Strong but static compression: overlaps of ~7 % of D_min, set by f = k_n delta, are a
+    valid state (a 100-grain LC1 sample reaches 5 % at its peak), not a blow-up."""
+    sim = _packing(n_side=8, mu=0.0)
+    pressure = 14.0
+    sim.control = dem.CellControl.isotropic_stress(pressure, cell_mass=1.0, max_rate=0.02)
+    st = sim.state
+    for _ in range(60):
+        sim.run(500)
+    dmin = 2.0 * st.radius.min()
+    overlap = st.pair_fn.max() / sim.law.k_n / dmin
+    assert 0.06 < overlap < dem.integrate.OVERLAP_LIMIT
+    assert np.diag(st.stress) == pytest.approx([pressure, pressure], rel=1e-3)
+
+
 def test_collapsing_cell_is_reported():
     sim = _packing(n_side=6)
     sim.control = dem.CellControl(dem.AxisControl.strain_rate(50.0),

@@ -36,8 +36,12 @@ PARTICLE_CHUNK = 256
 DT_FRACTION = 0.05
 #: default Verlet skin, in D_max
 SKIN = 0.1
-#: blow-up threshold on the overlap, as a fraction of D_min
-OVERLAP_LIMIT = 0.05
+#: blow-up threshold on the overlap, as a fraction of D_min.  Quasi-static states reach 5 %:
+#: the strongest force chain of a 100-grain LC1 sample at q = 3.2 (sigma1 = 4.2 sigma3,
+#: K = 1000) carries f = 16.8 sigma3 D_max, i.e. an overlap of 0.050 D_min, rising smoothly
+#: with the load (kinetic energy ~1e-5); a numerical blow-up grows past any such limit within
+#: a few steps, so the limit sits at twice that.
+OVERLAP_LIMIT = 0.10
 #: below this many grains a run uses one thread by default
 SMALL_SYSTEM = 2048
 
@@ -45,7 +49,7 @@ OK, BLOWUP_NAN, BLOWUP_OVERLAP, BLOWUP_CELL = 0, 1, 2, 3
 
 
 class BlowUpError(InputError):
-    """The run became unphysical (NaN, overlap > 5 % of D_min, collapsing cell).
+    """The run became unphysical (NaN, overlap > 10 % of D_min, collapsing cell).
 
     Subclass of InputError: the likely causes are parameters (time step too large, stiffness
     too low, strain rate or cell mass unsuited), so the CLI reports it on one line.
