@@ -17,6 +17,8 @@ bands), ``repro_dem_curves.png`` (the stress-strain curves of sample 0 at every 
 strength-reading check: the same fits with the strength read as the peak of q over the first
 ``--window`` of axial strain (default 3 %) from the stored curves, ``repro_dem_window_fit.json``
 and ``repro_dem_window_fit.png``.
+Damage extra: the effective damage at the peak load and the events per site, per group and
+size (how close a sample is to the damage cap when it fails).
 Lattice extras: ``repro_lattice_lengths.png`` (L_A and L_B against the disorder, with the SI's
 L ~ (disorder)^nu slope from the fitted nu).
 """
@@ -238,6 +240,20 @@ def mean_rows(fits: dict, fits_window: dict, s1: pd.DataFrame | None) -> list[li
 
 
 # ---- lattice extras ----------------------------------------------------------------------
+def damage_state_rows(frame: pd.DataFrame) -> list[list]:
+    """How damaged the samples are when they fail: effective damage D_bar at the peak load
+    (the damage cap is 0.99) and events per site, per group and size."""
+    rows = []
+    for label, g in frame.groupby("group", sort=True):
+        for size, h in g.groupby("size"):
+            d = h.dbar_at_peak
+            rows.append([label, f"{size:g}", len(h),
+                         f"{h.strength.mean():.4f} ± {h.strength.std():.4f}",
+                         f"{d.mean():.3f} [{d.min():.3f}, {d.max():.3f}]",
+                         f"{(h.events / size ** 2).mean():.1f}"])
+    return rows
+
+
 def _finite(v) -> float:
     return float(v) if v is not None and np.isfinite(v) else float("nan")
 
@@ -319,6 +335,10 @@ def main(argv=None):
                                 dem_properties(frame, s1)) + "\n")
             dem_phi_zstar_figure(frame, s1)
             dem_curves_figure(store, frame)
+        if name == "damage":
+            out.append(md_table(["group", "L", "samples", "mean strength ± s.d.",
+                                 "D_bar at peak: mean [min, max]", "events per site"],
+                                damage_state_rows(frame)) + "\n")
         try:
             fits = fit_store(name, a.bootstrap)
         except InputError as exc:   # e.g. a size with one sample so far
