@@ -149,7 +149,18 @@ def test_large_quasi_static_overlaps_are_not_a_blow_up():
     dmin = 2.0 * st.radius.min()
     overlap = st.pair_fn.max() / sim.law.k_n / dmin
     assert 0.06 < overlap < dem.integrate.OVERLAP_LIMIT
-    assert np.diag(st.stress) == pytest.approx([pressure, pressure], rel=1e-3)
+    assert np.diag(st.stress) == pytest.approx([pressure, pressure], rel=1e-3)  # at rest
+
+
+def test_overlap_guard_fires_beyond_its_limit():
+    """The same packing pushed to 28 sigma3 would need overlaps of ~14 % of D_min: the guard
+    stops it on the overlap (not on a NaN) before it gets there."""
+    sim = _packing(n_side=8, mu=0.0)
+    sim.control = dem.CellControl.isotropic_stress(28.0, cell_mass=1.0, max_rate=0.02)
+    with pytest.raises(dem.BlowUpError) as info:
+        for _ in range(60):
+            sim.run(500)
+    assert info.value.cause == "overlap"
 
 
 def test_collapsing_cell_is_reported():

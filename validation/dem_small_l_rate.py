@@ -50,6 +50,9 @@ def main(argv=None):
         res = simulate(SIZE, np.random.SeedSequence([SEED, SIZE, int(i)]), protocol=a.protocol,
                        inertial_number=a.inertial_number)
         s = res.scalars
+        if s["phi_ini"] != float(ref.loc[i, "phi_ini"]):
+            raise SystemExit(f"sample {i}: prepared Phi {s['phi_ini']!r} differs from the "
+                             f"campaign's {ref.loc[i, 'phi_ini']!r}: not the same sample")
         row = {"protocol": a.protocol, "size": SIZE, "index": int(i),
                "inertial_number": a.inertial_number, "strength": s["strength"],
                "strain_at_peak": s["strain_at_peak"], "stop_reason": s["stop_reason"],
@@ -65,8 +68,9 @@ def main(argv=None):
     if len(d) > 1:
         slow = np.mean([r["strength"] for r in rows])
         fast = np.mean([r["campaign_strength"] for r in rows])
+        campaign_rate = float(ref.inertial_number.iloc[0])
         print(f"{a.protocol} L={SIZE}, {len(d)} paired samples: mean strength "
-              f"{slow:.3f} at I={a.inertial_number:g} vs {fast:.3f} at I=5e-5; difference "
+              f"{slow:.3f} at I={a.inertial_number:g} vs {fast:.3f} at I={campaign_rate:g}; difference "
               f"{d.mean():+.3f} ± {d.std(ddof=1) / np.sqrt(len(d)):.3f} (s.e.)")
 
 

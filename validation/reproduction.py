@@ -39,6 +39,7 @@ import pandas as pd  # noqa: E402
 from sizeeffect.campaign.report import export_frame, fit_groups  # noqa: E402
 from sizeeffect.campaign.store import Store  # noqa: E402
 from sizeeffect.errors import InputError  # noqa: E402
+from sizeeffect.scaling.laws import Depinning  # noqa: E402
 from sizeeffect.scaling.plots import plot_reports  # noqa: E402
 from sizeeffect.scaling.tables import format_param, render  # noqa: E402
 
@@ -195,7 +196,11 @@ def windowed_strengths(store_dir: Path, frame: pd.DataFrame, window: float) -> p
             if c is None:
                 raise InputError(f"{store_dir}: sample {row.group} L={row.size} #{row.index} "
                                  f"has no stored curve")
-            peaks.append(float(c.q[c.axial_strain <= window + 1e-12].max()))
+            early = c.q[c.axial_strain <= window + 1e-12]
+            if early.empty:
+                raise InputError(f"{store_dir}: sample {row.group} L={row.size} #{row.index} "
+                                 f"has no curve point at axial strain <= {window:g}")
+            peaks.append(float(early.max()))
     finally:
         store.close()
     out = frame.copy()
@@ -212,9 +217,11 @@ def dem_window_fits(store_dir: Path, frame: pd.DataFrame, window: float, bootstr
     for label, sub in early.groupby("group", sort=True):
         data = SizeData.from_frame(sub.reset_index(drop=True), "size", "strength",
                                    f"{store_dir} [group {label}, peak over {window:.0%}]")
-        fits[label] = (fit_laws(data, "all", "mle", bootstrap, 0, 2.0), {})
+        info = {"params_hash": sub.params_hash.iloc[0], "window": window}
+        fits[label] = (fit_laws(data, "all", "mle", bootstrap, 0, 2.0), info)
     doc = {"group_col": "group", "window": window,
-           "groups": {k: rep.to_json(include_bootstrap=False) for k, (rep, _) in fits.items()}}
+           "groups": {k: {**rep.to_json(include_bootstrap=False), **info}
+                      for k, (rep, info) in fits.items()}}
     (DATA / "repro_dem_window_fit.json").write_text(json.dumps(doc, indent=1, default=float))
     plot_reports({k: rep for k, (rep, _) in fits.items()}, FIG / "repro_dem_window_fit.png")
     return fits
@@ -232,7 +239,7 @@ def mean_rows(fits: dict, fits_window: dict, s1: pd.DataFrame | None) -> list[li
         ref = "—"
         if s1 is not None and proto in s1.index:
             r = s1.loc[proto]
-            law = [r.sigma_inf_over_sigma3 + r.A * size ** (-1.0 / r.nu_FS) for size in (lo, hi)]
+            law = Depinning().mean([lo, hi], (r.sigma_inf_over_sigma3, r.A, r.B, r.nu_FS))
             ref = f"{law[0]:.3f} / {law[1]:.3f}"
         rows.append([proto, f"{lo:g} / {hi:g}", f"{m[lo]:.3f} / {m[hi]:.3f}",
                      f"{mw[lo]:.3f} / {mw[hi]:.3f}", ref])
@@ -242,7 +249,8 @@ def mean_rows(fits: dict, fits_window: dict, s1: pd.DataFrame | None) -> list[li
 # ---- lattice extras ----------------------------------------------------------------------
 def damage_state_rows(frame: pd.DataFrame) -> list[list]:
     """How damaged the samples are when they fail: effective damage D_bar at the peak load
-    (the damage cap is 0.99) and events per site, per group and size."""
+    and events per site, per group and size (the per-site damage cap is 0.99; under stress
+    control, the campaign's mode, no D_bar stop applies: a run ends on the failure avalanche)."""
     rows = []
     for label, g in frame.groupby("group", sort=True):
         for size, h in g.groupby("size"):
@@ -349,7 +357,11 @@ def main(argv=None):
         out.append(md_table(["group", "preferred", "ΔAIC of the others"],
                             comparison_rows(fits)) + "\n")
         if name == "dem":
-            early = dem_window_fits(store, frame, a.window, a.bootstrap)
+            try:
+                early = dem_window_fits(store, frame, a.window, a.bootstrap)
+            except InputError as exc:
+                out.append(f"strength-reading check not done: {exc}\n")
+                continue
             out.append(f"### DEM, strength read as the peak of q over the first {a.window:.0%}\n")
             out.append(md_table(header, fit_rows(early, s1, key)) + "\n")
             out.append(md_table(["group", "preferred", "ΔAIC of the others"],

@@ -40,7 +40,9 @@ SKIN = 0.1
 #: the strongest force chain of a 100-grain LC1 sample at q = 3.2 (sigma1 = 4.2 sigma3,
 #: K = 1000) carries f = 16.8 sigma3 D_max, i.e. an overlap of 0.050 D_min, rising smoothly
 #: with the load (kinetic energy ~1e-5); a numerical blow-up grows past any such limit within
-#: a few steps, so the limit sits at twice that.
+#: a few steps, so the limit sits at twice that.  Quasi-static overlaps scale as sigma/k_n: the
+#: margin holds for K = k_n/sigma3 = 1000 (the paper's value) and grows with K; at K ~ 100
+#: valid dense states under q ~ 3 would reach it.
 OVERLAP_LIMIT = 0.10
 #: below this many grains a run uses one thread by default
 SMALL_SYSTEM = 2048
