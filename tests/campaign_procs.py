@@ -24,10 +24,17 @@ def cli(*args, check=True, **kw):
                           capture_output=True, text=True, env=env(), check=check, **kw)
 
 
-def start_run(toml, store, *extra):
+def _ignore_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def start_run(toml, store, *extra, ignore_sigint=False):
+    """A ``campaign run`` driver; ``ignore_sigint`` starts it with SIGINT ignored, as a
+    non-interactive shell starts a background job."""
     return subprocess.Popen([sys.executable, "-m", "sizeeffect.cli", "campaign", "run", str(toml),
                              "--store", str(store), "--no-progress", *map(str, extra)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env(),
+                            preexec_fn=_ignore_sigint if ignore_sigint else None)
 
 
 def done_count(store) -> int:

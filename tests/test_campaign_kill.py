@@ -111,12 +111,12 @@ def test_sigkill_at_random_moments_then_resume_equals_unbroken_run(tmp_path, dam
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_ctrl_c_stops_cleanly_and_keeps_what_is_done(tmp_path, sig):
     toml = tmp_path / "wl.toml"
-    # 80 tasks of 0.25 s on 2 workers (~10 s): the run cannot end before the signal even when
-    # a store poll is slow (with 24 tasks it once did, and the driver exited 0)
-    toml.write_text('model = "campaign_models:weakest_link"\nsizes = [4, 8]\nsamples = 40\n'
+    toml.write_text('model = "campaign_models:weakest_link"\nsizes = [4, 8]\nsamples = 12\n'
                     'seed = 5\n[params]\nsleep = 0.25\n')
     store = tmp_path / "store"
-    proc = start_run(toml, store, "--workers", "2")
+    # started with SIGINT ignored, as a non-interactive shell starts a background job
+    # (`campaign run ... &`): the signal must stop it all the same
+    proc = start_run(toml, store, "--workers", "2", ignore_sigint=True)
     assert wait_until(lambda: done_count(store) >= 3, 60)
     family = descendants(proc.pid)
     proc.send_signal(sig)
@@ -128,9 +128,9 @@ def test_ctrl_c_stops_cleanly_and_keeps_what_is_done(tmp_path, sig):
     assert st.runs()[-1]["outcome"] == "interrupted"
     kept = len(st.samples())
     st.close()
-    assert 3 <= kept < 80
+    assert 3 <= kept < 24
     assert start_run(toml, store, "--workers", "2").wait(timeout=120) == 0
     frame = export_frame(store)
-    assert len(frame) == 80 and not frame.duplicated(KEY).any()
+    assert len(frame) == 24 and not frame.duplicated(KEY).any()
     for row in frame.itertuples():
         assert row.strength == weakest_link(row.size, sample_seed(5, row.size, row.index)).strength

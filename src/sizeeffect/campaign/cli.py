@@ -63,7 +63,10 @@ def run(campaign_file, store_dir, workers, scheduler, progress):
 
     try:
         signal.signal(signal.SIGTERM, _terminate)
-    except ValueError:  # not the main thread (embedded use): leave SIGTERM alone
+        # a driver started in the background by a non-interactive shell (`... &`) inherits an
+        # ignored SIGINT; `kill -INT` must still stop it like Ctrl-C
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    except ValueError:  # not the main thread (embedded use): leave the signals alone
         pass
     try:
         summary = run_campaign(config, store_dir, workers=workers, scheduler=scheduler,
