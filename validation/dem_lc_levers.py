@@ -15,7 +15,7 @@ import json
 import time
 from dataclasses import replace
 
-from sizeeffect.dem.measure import backbone_mask
+from sizeeffect.dem.measure import backbone_mask, carrying_contacts
 from sizeeffect.dem.prepare import PrepParams, continue_lc, prepare_hc, summarize
 
 LEVERS = {
@@ -32,8 +32,7 @@ LEVERS = {
 def backbone_above(state, fraction: float) -> float:
     """Z* counting only contacts with a normal force above ``fraction`` of the mean."""
     alive = backbone_mask(state, frictional=True, min_force=fraction)
-    fn = state.pair_fn
-    mask = fn > fraction * fn[fn > 0].mean()
+    mask = carrying_contacts(state, fraction)
     keep = alive[state.pair_i[mask]] & alive[state.pair_j[mask]]
     return float(2.0 * keep.sum() / alive.sum())
 

@@ -36,7 +36,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from sizeeffect.campaign.report import export_frame, fit_groups  # noqa: E402
+from sizeeffect.campaign.report import export_frame, fit_frame, fit_groups, fits_json  # noqa: E402
 from sizeeffect.campaign.store import Store  # noqa: E402
 from sizeeffect.errors import InputError  # noqa: E402
 from sizeeffect.scaling.laws import Depinning  # noqa: E402
@@ -68,13 +68,16 @@ def md_table(header, rows) -> str:
 def fit_store(name: str, bootstrap: int) -> dict:
     store = RESULTS / f"{name}_fss.store"
     fits = fit_groups(store, laws="all", method="mle", bootstrap=bootstrap, seed=0)
-    doc = {"group_col": "group",   # as fits_json, without the bootstrap replicates (size)
-           "groups": {label: {**rep.to_json(include_bootstrap=False), **info}
-                      for label, (rep, info) in fits.items()}}
-    (DATA / f"repro_{name}_fit.json").write_text(json.dumps(doc, indent=1, default=float))
-    plot_reports({label: rep for label, (rep, _) in fits.items()},
-                 FIG / f"repro_{name}_fit.png")
+    write_fits(fits, f"repro_{name}_fit")
     return fits
+
+
+def write_fits(fits: dict, stem: str, **extra) -> None:
+    """docs/data/<stem>.json (the ``campaign fit --json`` document without the bootstrap
+    replicates, plus ``extra``) and docs/figures/<stem>.png."""
+    doc = {**fits_json(fits, include_bootstrap=False), **extra}
+    (DATA / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=float))
+    plot_reports({label: rep for label, (rep, _) in fits.items()}, FIG / f"{stem}.png")
 
 
 def group_value(label: str, key: str) -> str | None:
@@ -210,20 +213,15 @@ def windowed_strengths(store_dir: Path, frame: pd.DataFrame, window: float) -> p
 
 def dem_window_fits(store_dir: Path, frame: pd.DataFrame, window: float, bootstrap: int) -> dict:
     """Fit every law to the windowed strengths of each protocol (as :func:`fit_store`)."""
-    from sizeeffect.scaling import SizeData, fit_laws
-
+    store = Store.open(store_dir)
+    try:
+        groups = store.groups()
+    finally:
+        store.close()
     early = windowed_strengths(store_dir, frame, window)
-    fits = {}
-    for label, sub in early.groupby("group", sort=True):
-        data = SizeData.from_frame(sub.reset_index(drop=True), "size", "strength",
-                                   f"{store_dir} [group {label}, peak over {window:.0%}]")
-        info = {"params_hash": sub.params_hash.iloc[0], "window": window}
-        fits[label] = (fit_laws(data, "all", "mle", bootstrap, 0, 2.0), info)
-    doc = {"group_col": "group", "window": window,
-           "groups": {k: {**rep.to_json(include_bootstrap=False), **info}
-                      for k, (rep, info) in fits.items()}}
-    (DATA / "repro_dem_window_fit.json").write_text(json.dumps(doc, indent=1, default=float))
-    plot_reports({k: rep for k, (rep, _) in fits.items()}, FIG / "repro_dem_window_fit.png")
+    fits = fit_frame(early, groups, f"{store_dir} (peak over {window:.0%})", "all", "mle",
+                     bootstrap, 0, 2.0)
+    write_fits(fits, "repro_dem_window_fit", window=window)
     return fits
 
 

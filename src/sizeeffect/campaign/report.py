@@ -63,8 +63,6 @@ def export_frame(store_dir, include_failed: bool = False) -> pd.DataFrame:
 def fit_groups(store_dir, laws: str = "all", method: str = "mle", bootstrap: int = 0,
                seed: int | None = None, dim: float = 2.0) -> dict:
     """Fit the laws to every group of the store: label -> (FitReport, group info)."""
-    from ..scaling import SizeData, fit_laws
-
     store = Store.open(store_dir)
     try:
         frame = _frame(store, include_failed=False)
@@ -73,24 +71,36 @@ def fit_groups(store_dir, laws: str = "all", method: str = "mle", bootstrap: int
         store.close()
     if frame.empty:
         raise InputError(f"{store_dir}: no done samples to fit yet")
+    return fit_frame(frame, groups, str(store_dir), laws, method, bootstrap, seed, dim)
+
+
+def fit_frame(frame: pd.DataFrame, groups: dict, source: str, laws: str = "all",
+              method: str = "mle", bootstrap: int = 0, seed: int | None = None,
+              dim: float = 2.0) -> dict:
+    """Fit the laws to each group of an export frame (its ``strength`` column, which a caller
+    may have replaced, e.g. by another reading of the stored curves): label -> (FitReport,
+    group info).  ``groups``: the store's params hash -> info (:meth:`Store.groups`)."""
+    from ..scaling import SizeData, fit_laws
+
     out = {}
     labels = group_labels(groups)
     for h, info in groups.items():
         sub = frame[frame.params_hash == h]
         if sub.empty:
             continue
-        source = f"{store_dir} [group {labels[h]}]"
-        data = SizeData.from_frame(sub.reset_index(drop=True), "size", "strength", source)
+        data = SizeData.from_frame(sub.reset_index(drop=True), "size", "strength",
+                                   f"{source} [group {labels[h]}]")
         out[labels[h]] = (fit_laws(data, laws, method, bootstrap, seed, dim),
                           {"params_hash": h, **info})
     return out
 
 
-def fits_json(fits: dict) -> dict:
+def fits_json(fits: dict, include_bootstrap: bool = True) -> dict:
     """The ``--json`` document: as ``sizeeffect fit --group-col group``, plus each group's
-    model, params and params_hash."""
+    model, params and params_hash (``include_bootstrap=False`` leaves out the replicates)."""
     return {"group_col": "group",
-            "groups": {label: {**rep.to_json(), **info} for label, (rep, info) in fits.items()}}
+            "groups": {label: {**rep.to_json(include_bootstrap=include_bootstrap), **info}
+                       for label, (rep, info) in fits.items()}}
 
 
 #: per-sample scalars summarised next to the fits when a model gives them (Table S1 columns)

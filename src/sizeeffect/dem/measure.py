@@ -54,6 +54,14 @@ def coordination(state: DemState) -> float:
     return float(2.0 * np.count_nonzero(state.pair_fn > 0.0) / state.n)
 
 
+def carrying_contacts(state: DemState, min_force: float = 0.0) -> np.ndarray:
+    """Pairs (P,) bool whose normal force is > ``min_force`` times the mean normal force of the
+    contacts in touch (default: any force > 0)."""
+    fn = state.pair_fn
+    threshold = min_force * fn[fn > 0.0].mean() if min_force > 0 and np.any(fn > 0.0) else 0.0
+    return fn > threshold
+
+
 def backbone_mask(state: DemState, frictional: bool = True,
                   min_force: float = 0.0) -> np.ndarray:
     """Grains of the backbone (N,) bool: a grain with fewer than 2 (frictional) or 3
@@ -61,9 +69,7 @@ def backbone_mask(state: DemState, frictional: bool = True,
     removed repeatedly until none remains.  A contact carries force when its normal force is
     > ``min_force`` times the mean normal force of the contacts in touch (default: > 0)."""
     need = 2 if frictional else 3
-    fn = state.pair_fn
-    threshold = min_force * fn[fn > 0.0].mean() if min_force > 0 and np.any(fn > 0.0) else 0.0
-    mask = fn > threshold
+    mask = carrying_contacts(state, min_force)
     ii = state.pair_i[mask]
     jj = state.pair_j[mask]
     alive = np.ones(state.n, bool)
