@@ -331,3 +331,43 @@ def test_a_sample_rerun_alone_after_a_crash_runs_alone(tmp_path, monkeypatch):
     # every run that held a suspect held only it
     batches_with_crasher = [b for b in pool.log if (4, 1) in b]
     assert [(4, 1)] in batches_with_crasher
+
+
+def test_only_runs_the_chosen_sweep_group_and_a_full_run_does_the_rest(tmp_path):
+    cfg = config(params={}, sweep={"m": [3.0, 5.0], "dim": [1, 2]})
+    first = run(cfg, tmp_path / "st", only={"m": "5", "dim": "2"})
+    assert first.done == 2 * 5
+    assert set(export_frame(tmp_path / "st").group) == {"dim=2,m=5.0"}
+    rest = run(cfg, tmp_path / "st")
+    assert rest.done == 3 * 2 * 5
+    run(cfg, tmp_path / "ref")  # the same campaign in one go: the selection changes nothing
+    cols = ["group", "size", "index", "strength"]
+    key = ["group", "size", "index"]
+    got = export_frame(tmp_path / "st")[cols].sort_values(key).reset_index(drop=True)
+    ref = export_frame(tmp_path / "ref")[cols].sort_values(key).reset_index(drop=True)
+    pd.testing.assert_frame_equal(got, ref)
+
+
+@pytest.mark.parametrize("only, words", [
+    ({"disorder": "0.2"}, r"--only disorder=0.2: 'disorder' is not a \[sweep\] key of this "
+                          r"campaign \(sweep keys: m\)"),
+    ({"m": "4"}, r"--only m=4: not one of the sweep values \[3.0, 5.0\]"),
+])
+def test_only_refuses_what_is_not_in_the_sweep_before_anything_runs(tmp_path, only, words):
+    with pytest.raises(InputError, match=words):
+        run(config(params={}, sweep={"m": [3.0, 5.0]}), tmp_path / "st", only=only)
+    assert not (tmp_path / "st").exists()
+
+
+def test_only_without_equals_sign_is_one_error_line(tmp_path, capsys):
+    from sizeeffect.cli import main
+
+    (tmp_path / "c.toml").write_text(f'model = "{WL}"\nsizes = [4]\nsamples = 2\nseed = 1\n'
+                                     '[sweep]\nm = [3.0, 5.0]\n')
+    with pytest.raises(SystemExit) as info:
+        main(["campaign", "run", str(tmp_path / "c.toml"), "--store", str(tmp_path / "st"),
+              "--only", "m"])
+    assert info.value.code == 2
+    assert capsys.readouterr().err == ("error: --only m: expected KEY=VALUE, e.g. --only "
+                                       "friction_angle=30\n")
+    assert not (tmp_path / "st").exists()

@@ -34,7 +34,10 @@ def campaign():
               help="Run on a Dask distributed scheduler, e.g. tcp://127.0.0.1:8786.")
 @click.option("--progress/--no-progress", default=True, show_default=True,
               help="Show a progress bar (samples done, rate, ETA) on stderr.")
-def run(campaign_file, store_dir, workers, scheduler, progress):
+@click.option("--only", "only", multiple=True, metavar="KEY=VALUE",
+              help="Run only the groups with this [sweep] value (repeatable), e.g. "
+                   "--only friction_angle=30; a later run without it does the rest.")
+def run(campaign_file, store_dir, workers, scheduler, progress, only):
     """Run the missing samples of CAMPAIGN.toml into the store (resumes a stopped run).
 
     An existing store accepts the campaign only if it differs by added sizes
@@ -57,6 +60,12 @@ def run(campaign_file, store_dir, workers, scheduler, progress):
     from .runner import Interrupted, run_campaign
 
     config = load_config(campaign_file)
+    selection = {}
+    for item in only:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise InputError(f"--only {item}: expected KEY=VALUE, e.g. --only friction_angle=30")
+        selection[key.strip()] = value.strip()
 
     def _terminate(signum, frame):  # a batch system's SIGTERM stops like Ctrl-C
         raise KeyboardInterrupt
@@ -70,7 +79,8 @@ def run(campaign_file, store_dir, workers, scheduler, progress):
         pass
     try:
         summary = run_campaign(config, store_dir, workers=workers, scheduler=scheduler,
-                               progress=progress, source=str(campaign_file))
+                               progress=progress, source=str(campaign_file),
+                               only=selection or None)
     except Interrupted as exc:
         s = exc.args[0]
         click.echo(f"interrupted: {s.done} samples done in this run are kept, {s.remaining} "

@@ -108,9 +108,38 @@ class CampaignConfig(BaseModel):
             for combo in itertools.product(*(self.sweep[k] for k in keys))
         ]
 
+    def select_groups(self, only: dict[str, str], where: str = "--only") -> list[dict]:
+        """The groups whose sweep values match ``only`` ({sweep key: value as typed}).
+
+        A value matches a sweep value written the same way, or numerically (``30`` = ``30.0``).
+        An unknown key or a value not in the sweep is an :class:`InputError` naming it.
+        """
+        for key, text in only.items():
+            if key not in self.sweep:
+                keys = ", ".join(self.sweep) or "none"
+                raise InputError(f"{where} {key}={text}: {key!r} is not a [sweep] key of this "
+                                 f"campaign (sweep keys: {keys})")
+            if not any(_same_value(v, text) for v in self.sweep[key]):
+                raise InputError(f"{where} {key}={text}: not one of the sweep values "
+                                 f"{self.sweep[key]}")
+        return [g for g in self.groups()
+                if all(_same_value(g[k], text) for k, text in only.items())]
+
     def identity(self) -> dict:
         """What defines the results (everything but sizes, samples and bookkeeping)."""
         return {"model": self.model, "seed": self.seed, "params": self.params, "sweep": self.sweep}
+
+
+def _same_value(value, text: str) -> bool:
+    """Does the sweep value ``value`` equal ``text`` as typed on a command line?"""
+    if isinstance(value, bool):
+        return text.lower() == str(value).lower()
+    if isinstance(value, (int, float)):
+        try:
+            return float(text) == float(value)
+        except ValueError:
+            return False
+    return text == str(value)
 
 
 def normalise(value):
