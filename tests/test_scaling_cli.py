@@ -195,3 +195,24 @@ def test_exit_status_of_a_command_reaches_the_shell(monkeypatch, capsys):
     monkeypatch.setattr(top.cli, "get_command", lambda ctx, name: failing if name == "failing-probe" else None)
     code, _, _ = run(["failing-probe"], capsys)
     assert code == 3
+
+
+def test_size_axes_are_labelled_at_the_measured_sizes():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sizeeffect.scaling.plots import _size_axis
+
+    fig, (a, b) = plt.subplots(1, 2)
+    for ax, sizes in ((a, [16, 32, 64, 128, 256]), (b, np.arange(10, 31))):
+        ax.plot(sizes, np.ones(len(sizes)))
+        _size_axis(ax, sizes)
+    fig.canvas.draw()
+    labels = [t.get_text() for t in a.get_xticklabels()]
+    assert labels == ["16", "32", "64", "128", "256"]
+    assert not any(t.get_text() for t in a.get_xticklabels(minor=True))
+    many = [t.get_text() for t in b.get_xticklabels()]
+    assert len(many) <= 8 and many[0] == "10"
+    plt.close(fig)

@@ -33,6 +33,20 @@ def _grid(sizes, extra=None):
     return np.geomspace(lo / 1.3, hi * 1.3, 200)
 
 
+def _size_axis(ax, sizes, max_labels: int = 8) -> None:
+    """Log x axis labelled at the measured sizes (at most ``max_labels`` of them, as plain
+    numbers), with unlabelled minor ticks: a range of about a decade otherwise gets crowded
+    minor labels such as 2x10^1 3x10^1."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
+
+    ax.set_xscale("log")
+    sizes = np.unique(np.asarray(sizes, dtype=float))
+    shown = sizes[:: int(np.ceil(len(sizes) / max_labels))]
+    ax.xaxis.set_major_locator(FixedLocator(shown))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def _plot_row(axes, rep, group, predict_sizes=None):
     d = rep.data
     Lg = _grid(d.sizes, predict_sizes)
@@ -53,7 +67,7 @@ def _plot_row(axes, rep, group, predict_sizes=None):
         a_mean.axhline(dep.params["sigma_inf"], color="C3", lw=0.8, alpha=0.5)
         a_mean.text(Lg[-1], dep.params["sigma_inf"], r" $\sigma_\infty$", color="C3", va="bottom", ha="right", fontsize=8)
     for a in (a_mean, a_std, a_cv):
-        a.set_xscale("log")
+        _size_axis(a, d.sizes)
         a.set_xlabel("size L")
     a_std.set_yscale("log")
     a_cv.set_yscale("log")
