@@ -17,6 +17,7 @@ bands), ``repro_dem_curves.png`` (the stress-strain curves of sample 0 at every 
 strength-reading check: the same fits with the strength read as the peak of q over the first
 ``--window`` of axial strain (default 3 %) from the stored curves, ``repro_dem_window_fit.json``
 and ``repro_dem_window_fit.png``.
+DEM at L = 20: the campaign's samples against the validation study's (docs/data/dem_biaxial.csv).
 Damage extra: the effective damage at the peak load and the events per site, per group and
 size (how close a sample is to the damage cap when it fails).
 Lattice extras: ``repro_lattice_lengths.png`` (L_A and L_B against the disorder, with the SI's
@@ -244,6 +245,30 @@ def mean_rows(fits: dict, fits_window: dict, s1: pd.DataFrame | None) -> list[li
     return rows
 
 
+def family_rows(frame: pd.DataFrame, size: int = 20, inertial: float = 5e-5) -> list[list]:
+    """The campaign's samples at L = ``size`` against the validation study's (other seeds,
+    ``docs/data/dem_biaxial.csv``, docs/VALIDATION.md item 4), per protocol: strength, Phi,
+    Z* and strain at the peak (mean ± s.e.), and the p-values of Welch's t-test and of the
+    Mann-Whitney test on the strengths."""
+    from scipy import stats
+
+    study = pd.read_csv(DATA / "dem_biaxial.csv")
+    study = study[(study["size"] == size) & np.isclose(study.inertial_number, inertial)]
+    rows = []
+    for proto, ours in frame[frame["size"] == size].groupby("protocol", sort=True):
+        theirs = study[study.protocol == proto]
+        if theirs.empty:
+            continue
+        for name, d in (("campaign", ours), ("validation study", theirs)):
+            cells = [f"{d[k].mean():.{n}f} ± {d[k].std(ddof=1) / np.sqrt(len(d)):.{n}f}"
+                     for k, n in (("strength", 3), ("phi_ini", 4), ("z_star_ini", 3),
+                                  ("strain_at_peak", 4))]
+            rows.append([proto, name, len(d), *cells, "", ""])
+        rows[-1][-2] = f"{stats.ttest_ind(ours.strength, theirs.strength, equal_var=False).pvalue:.3f}"
+        rows[-1][-1] = f"{stats.mannwhitneyu(ours.strength, theirs.strength).pvalue:.3f}"
+    return rows
+
+
 # ---- lattice extras ----------------------------------------------------------------------
 def damage_state_rows(frame: pd.DataFrame) -> list[list]:
     """How damaged the samples are when they fail: effective damage D_bar at the peak load
@@ -339,6 +364,10 @@ def main(argv=None):
             out.append(md_table(["protocol", "L", "samples", "Phi", "Z*", "rattlers",
                                  "at 10 % cap", "mean strain at peak"],
                                 dem_properties(frame, s1)) + "\n")
+            out.append("### DEM at L = 20: the campaign's samples and the validation study's\n")
+            out.append(md_table(["protocol", "samples", "n", "strength", "Phi", "Z*",
+                                 "strain at peak", "Welch p", "Mann-Whitney p"],
+                                family_rows(frame)) + "\n")
             dem_phi_zstar_figure(frame, s1)
             dem_curves_figure(store, frame)
         if name == "damage":
