@@ -16,6 +16,46 @@ INF = np.inf
 
 
 @njit(cache=True)
+def _coulomb_row(rx, ry, rk, c1, c2, p, load, out):
+    """out[x] = F(load) of the sites of one row (see :func:`update_argmax`); vectorised."""
+    for x in range(rx.shape[0]):
+        out[x] = (c1 + rx[x] - ry[x]) * load - (p * (c2 + rx[x] + ry[x]) + rk[x])
+
+
+@njit(cache=True)
+def _row_max(v):
+    """Largest value of ``v`` (-inf if none is larger; NaN never wins, as with ``>``).
+
+    Four independent running maxima: the comparisons do not wait on each other, which is what
+    made the fused one-pass search slow.  Max is exact, so the value does not depend on the
+    order of the comparisons."""
+    n = v.shape[0]
+    m0 = m1 = m2 = m3 = -INF
+    x = 0
+    while x + 4 <= n:
+        if v[x] > m0:
+            m0 = v[x]
+        if v[x + 1] > m1:
+            m1 = v[x + 1]
+        if v[x + 2] > m2:
+            m2 = v[x + 2]
+        if v[x + 3] > m3:
+            m3 = v[x + 3]
+        x += 4
+    while x < n:
+        if v[x] > m0:
+            m0 = v[x]
+        x += 1
+    if m1 > m0:
+        m0 = m1
+    if m3 > m2:
+        m2 = m3
+    if m2 > m0:
+        m0 = m2
+    return m0
+
+
+@njit(cache=True)
 def update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
     """Add dX KX(r - r_i) to X and dY KY(r - r_i) to Y (skipped if iy < 0), then find the most
     unstable site at ``load``.
@@ -24,10 +64,13 @@ def update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
     (non-local S15 fields B4*f + sin(phi) B2*f and B2*g, plus the on-site terms);
     KX, KY: their real-space kernels; K = 2 cos(phi) tau_C (+inf at capped sites).
     F(s) = s (c1 + X - Y) - p (c2 + X + Y) - K with c1 = 1 - sin phi, c2 = 1 + sin phi.
-    Returns (flat index, F) of the largest F.  O(N), rows updated and scanned while in cache.
+    Returns (flat index, F) of the largest F, the first in row-major order on ties ((-1, -inf)
+    if every F is -inf).  O(N): each row is updated, its F evaluated into a buffer and its
+    maximum taken while it is in cache; only the winning row is searched for the index.
     """
     L = X.shape[0]
-    fmax, imax = -INF, -1
+    row_f = np.empty(L)
+    fmax, brow = -INF, -1
     off = L - ix
     for y in range(L):
         rx = X[y]
@@ -44,12 +87,17 @@ def update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
             for x in range(ix, L):
                 rx[x] += dX * kx_[x - ix]
                 ry[x] += dY * ky_[x - ix]
-        rk = K[y]
-        for x in range(L):
-            F = (c1 + rx[x] - ry[x]) * load - (p * (c2 + rx[x] + ry[x]) + rk[x])
-            if F > fmax:
-                fmax, imax = F, y * L + x
-    return imax, fmax
+        _coulomb_row(rx, ry, K[y], c1, c2, p, load, row_f)
+        m = _row_max(row_f)
+        if m > fmax:
+            fmax, brow = m, y
+    if brow < 0:
+        return -1, fmax
+    _coulomb_row(X[brow], Y[brow], K[brow], c1, c2, p, load, row_f)
+    for x in range(L):
+        if row_f[x] == fmax:
+            return brow * L + x, fmax
+    return -1, fmax  # not reached: the row's maximum is one of its values
 
 
 @njit(cache=True)
