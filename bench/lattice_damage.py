@@ -5,6 +5,7 @@ a plain numpy implementation doing one full FFT per event (side by side, same ma
     .venv/bin/python bench/lattice_damage.py scaling    # events/s, time to failure, exponent
     .venv/bin/python bench/lattice_damage.py reference  # ratio against one FFT per event
     .venv/bin/python bench/lattice_damage.py identity   # refresh_tol=0 reproduces it exactly
+    .venv/bin/python bench/lattice_damage.py kernel     # update + search, ns/site vs one-pass
 
 Default model parameters (stress control, linearised criterion, S8 superposition), one thread.
 Times are CPU seconds of this process (time.process_time; the shared 2-core box is usually
@@ -20,8 +21,11 @@ import time
 
 import numpy as np
 
+from numba import njit
+
 from sizeeffect.lattice.damage import DamageModel, simulate
 from sizeeffect.lattice.damage_fields import effective_damage
+from sizeeffect.lattice.damage_kernels import update_argmax
 
 
 def scaling(sizes=(16, 32, 64, 128, 256), extra=512, extra_events=20000):
@@ -121,7 +125,64 @@ def identity(L=32, events=3000):
     print(f"L={L} refresh_tol=0: identical sites {same}/{n}, max load difference {dl:.1e}")
 
 
+@njit(cache=True)
+def one_pass_update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
+    """The update + search as it was before 13 Dec 2026 (reference for ``kernel``): one pass,
+    the running (max, index) carried from site to site."""
+    L = X.shape[0]
+    fmax, imax = -np.inf, -1
+    off = L - ix
+    for y in range(L):
+        rx, ry = X[y], Y[y]
+        if iy >= 0:
+            ky = y - iy
+            if ky < 0:
+                ky += L
+            kx_, ky_ = KX[ky], KY[ky]
+            for x in range(ix):
+                rx[x] += dX * kx_[x + off]
+                ry[x] += dY * ky_[x + off]
+            for x in range(ix, L):
+                rx[x] += dX * kx_[x - ix]
+                ry[x] += dY * ky_[x - ix]
+        rk = K[y]
+        for x in range(L):
+            F = (c1 + rx[x] - ry[x]) * load - (p * (c2 + rx[x] + ry[x]) + rk[x])
+            if F > fmax:
+                fmax, imax = F, y * L + x
+    return imax, fmax
+
+
+def kernel(sizes=(64, 128, 256, 512), calls=400, repeats=5):
+    """ns per site of one update + search: the current kernel against the one-pass reference,
+    on the same random fields, interleaved; checks that both give the same bits."""
+    for L in sizes:
+        rng = np.random.default_rng(np.random.SeedSequence([2014, L]))
+        X, Y = rng.normal(0, 0.01, (L, L)), rng.normal(0, 0.01, (L, L))
+        KX, KY = rng.normal(0, 1e-3, (L, L)), rng.normal(0, 1e-3, (L, L))
+        K = 1.0 + rng.random((L, L))
+        fields = {"current": (X.copy(), Y.copy()), "one_pass": (X.copy(), Y.copy())}
+        funcs = {"current": update_argmax, "one_pass": one_pass_update_argmax}
+        best = {name: np.inf for name in funcs}
+        same = True
+        for rep in range(repeats):
+            for name, f in funcs.items():
+                A, B = fields[name]
+                t = time.process_time()
+                out = [f(A, B, KX, KY, i % L, (7 * i) % L, 1e-3, -1e-3, K, 0.74, 1.26, 0.0, 3.5)
+                       for i in range(calls)]
+                best[name] = min(best[name], (time.process_time() - t) / calls)
+                if name == "current":
+                    ref_out = out
+                else:
+                    same &= out == ref_out
+            same &= all(np.array_equal(a, b) for a, b in zip(*fields.values()))
+        ns = {k: v / L**2 * 1e9 for k, v in best.items()}
+        print(f"L={L:4d} ns_per_site current={ns['current']:.2f} one_pass={ns['one_pass']:.2f} "
+              f"speedup={ns['one_pass'] / ns['current']:.2f} identical={same}")
+
+
 if __name__ == "__main__":
-    parts = sys.argv[1:] or ["scaling", "reference", "identity"]
+    parts = sys.argv[1:] or ["scaling", "reference", "identity", "kernel"]
     for part in parts:
         globals()[part]()
