@@ -2,6 +2,7 @@
 
 Usage:  .venv/bin/python bench/lattice_plasticity.py [--sizes 16,32,...] [--budget SECONDS]
         [--failure-max L]
+        .venv/bin/python bench/lattice_plasticity.py --kernel   # event kernel vs one-pass
 
 Prints one figure per line:
 - ``rate L=..`` : events per second of the fused numba O(N) update + next-site
@@ -26,6 +27,7 @@ import time
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
 
 from sizeeffect.lattice import plasticity as pl  # noqa: E402
 
@@ -107,12 +109,74 @@ def same_avalanches(size: int, n_events: int = 3000) -> bool:
     return k > 10 and np.array_equal(np.asarray(ref[:k]), av[:k])
 
 
+@njit(cache=True, fastmath=True)
+def _one_pass_row(xrow, grow, off, d, n):
+    m = 1e300
+    for c in range(n):
+        v = xrow[c] - d * grow[off + c]
+        xrow[c] = v
+        m = min(m, v)
+    return m
+
+
+@njit(cache=True)
+def one_pass_apply_event(x, g2, j, d):
+    """The update + search as it was before 13 Dec 2026 (reference for ``--kernel``): the row
+    minimum carried through the update loop (not vectorised)."""
+    n = x.shape[0]
+    jy = j // n
+    off = n - (j - jy * n)
+    best, brow = 1e300, 0
+    for r in range(n):
+        dy = r - jy if r >= jy else r - jy + n
+        m = _one_pass_row(x[r], g2[dy], off, d, n)
+        if m < best:
+            best, brow = m, r
+    row = x[brow]
+    for c in range(n):
+        if row[c] == best:
+            return brow * n + c, best
+    return brow * n, best
+
+
+def kernel(sizes, calls=400, repeats=5):
+    """ns per site of one event update + search: current kernel against the one-pass reference,
+    interleaved on the same fields; checks the same bits."""
+    from sizeeffect.lattice.plasticity_core import apply_event
+    for L in sizes:
+        rng = np.random.default_rng(np.random.SeedSequence([2014, L]))
+        x0 = rng.random((L, L))
+        g2 = np.tile(rng.normal(0, 0.01, (L, L)), (1, 2))
+        fields = {"current": x0.copy(), "one_pass": x0.copy()}
+        funcs = {"current": apply_event, "one_pass": one_pass_apply_event}
+        best = {k: np.inf for k in funcs}
+        same = True
+        for rep in range(repeats):
+            outs = {}
+            for name, f in funcs.items():
+                x = fields[name]
+                t = time.process_time()
+                outs[name] = [f(x, g2, (97 * i) % (L * L), 1e-3) for i in range(calls)]
+                best[name] = min(best[name], (time.process_time() - t) / calls)
+            same &= outs["current"] == outs["one_pass"]
+            same &= np.array_equal(fields["current"], fields["one_pass"])
+        ns = {k: v / L**2 * 1e9 for k, v in best.items()}
+        print(f"kernel L={L}: ns per site current {ns['current']:.2f}, one pass "
+              f"{ns['one_pass']:.2f}, speedup {ns['one_pass'] / ns['current']:.2f}, "
+              f"identical {same}", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="16,32,64,128,256,512")
     ap.add_argument("--budget", type=float, default=8.0, help="seconds per rate measurement")
     ap.add_argument("--failure-max", type=int, default=256)
+    ap.add_argument("--kernel", action="store_true",
+                    help="only the event kernel against its one-pass reference (ns per site)")
     a = ap.parse_args()
+    if a.kernel:
+        kernel([int(s) for s in a.sizes.split(",") if int(s) >= 64])
+        return
     sizes = [int(s) for s in a.sizes.split(",")]
     print(f"# numba threads {os.environ['NUMBA_NUM_THREADS']}, cpu count {os.cpu_count()}")
     for L in (16, 32):

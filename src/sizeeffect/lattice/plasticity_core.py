@@ -14,8 +14,8 @@ positive in the loading sense.  The external stress under imposed strain is
 
 One event at site j with increment d: ``eps_p[j] += d``, ``tau_el += d G(. - j)``
 (G: real-space propagator, on-site value -1, zero sum), ``tau_ext -= d / N``, the
-threshold of j is renewed.  The O(N) update of ``x`` is fused, row by row, with
-the search of the next site (the one with the smallest ``x``).
+threshold of j is renewed.  The O(N) update of ``x`` is followed, row by row while the row
+is in cache, by the search of the next site (the one with the smallest ``x``).
 """
 
 from __future__ import annotations
@@ -35,19 +35,42 @@ S_TAU_EXT, S_EPS, S_SUM_EP, S_AV_STRAIN, S_AV_START, S_AV_SLIP, S_XMIN = range(7
 I_JMIN, I_IN_AV, I_AV_SIZE, I_EVENTS, I_N_AV, I_AV_SITE = range(6)
 
 
-@njit(cache=True, fastmath=True)
-def _update_row(xrow, grow, off, d, n):
-    """x_row[c] -= d * g_row[off + c] and return the row minimum (one pass).
-
-    Full fast-math lets LLVM vectorise the min-reduction; every value is
-    finite (the start value 1e300 is a finite sentinel), so it is exact.
-    """
-    m = 1e300
+@njit(cache=True, fastmath={"contract"})
+def _slip_row(xrow, grow, off, d, n):
+    """x_row[c] -= d * g_row[off + c]: a fused multiply-add per site (``contract``, as every
+    stored campaign sample was computed), vectorised."""
     for c in range(n):
-        v = xrow[c] - d * grow[off + c]
-        xrow[c] = v
-        m = min(m, v)
-    return m
+        xrow[c] = xrow[c] - d * grow[off + c]
+
+
+@njit(cache=True)
+def _row_min(v):
+    """Smallest value of ``v`` (1e300 if none is smaller): four independent running minima, so
+    the comparisons do not wait on each other; min is exact, so the order does not matter."""
+    n = v.shape[0]
+    m0 = m1 = m2 = m3 = 1e300
+    c = 0
+    while c + 4 <= n:
+        if v[c] < m0:
+            m0 = v[c]
+        if v[c + 1] < m1:
+            m1 = v[c + 1]
+        if v[c + 2] < m2:
+            m2 = v[c + 2]
+        if v[c + 3] < m3:
+            m3 = v[c + 3]
+        c += 4
+    while c < n:
+        if v[c] < m0:
+            m0 = v[c]
+        c += 1
+    if m1 < m0:
+        m0 = m1
+    if m3 < m2:
+        m2 = m3
+    if m2 < m0:
+        m0 = m2
+    return m0
 
 
 @njit(cache=True)
@@ -56,7 +79,7 @@ def apply_event(x, g2, j, d):
 
     ``g2`` is the real-space propagator with each row repeated twice
     (shape L x 2L), so that the shifted row is one contiguous slice.  Returns
-    (flat index, value) of the new minimum of ``x``.
+    (flat index, value) of the new minimum of ``x`` (the first in row-major order on ties).
     """
     n = x.shape[0]
     jy = j // n
@@ -68,7 +91,8 @@ def apply_event(x, g2, j, d):
         dy = r - jy
         if dy < 0:
             dy += n
-        m = _update_row(x[r], g2[dy], off, d, n)
+        _slip_row(x[r], g2[dy], off, d, n)
+        m = _row_min(x[r])
         if m < best:
             best = m
             brow = r
