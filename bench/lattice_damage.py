@@ -25,7 +25,7 @@ from numba import njit
 
 from sizeeffect.lattice.damage import DamageModel, simulate
 from sizeeffect.lattice.damage_fields import effective_damage
-from sizeeffect.lattice.damage_kernels import update_argmax
+from sizeeffect.lattice.damage_kernels import add_shifted_rows, update_argmax
 
 
 def scaling(sizes=(16, 32, 64, 128, 256), extra=512, extra_events=20000):
@@ -131,20 +131,11 @@ def one_pass_update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
     the running (max, index) carried from site to site."""
     L = X.shape[0]
     fmax, imax = -np.inf, -1
-    off = L - ix
     for y in range(L):
         rx, ry = X[y], Y[y]
         if iy >= 0:
-            ky = y - iy
-            if ky < 0:
-                ky += L
-            kx_, ky_ = KX[ky], KY[ky]
-            for x in range(ix):
-                rx[x] += dX * kx_[x + off]
-                ry[x] += dY * ky_[x + off]
-            for x in range(ix, L):
-                rx[x] += dX * kx_[x - ix]
-                ry[x] += dY * ky_[x - ix]
+            ky = y - iy if y >= iy else y - iy + L
+            add_shifted_rows(rx, ry, KX[ky], KY[ky], ix, dX, dY)  # the update is unchanged
         rk = K[y]
         for x in range(L):
             F = (c1 + rx[x] - ry[x]) * load - (p * (c2 + rx[x] + ry[x]) + rk[x])

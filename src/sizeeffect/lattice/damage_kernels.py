@@ -16,6 +16,19 @@ INF = np.inf
 
 
 @njit(cache=True)
+def add_shifted_rows(rx, ry, kx_, ky_, ix, dX, dY):
+    """rx += dX kx_ and ry += dY ky_ with the kernel rows shifted by ``ix`` (periodic)."""
+    L = rx.shape[0]
+    off = L - ix
+    for x in range(ix):
+        rx[x] += dX * kx_[x + off]
+        ry[x] += dY * ky_[x + off]
+    for x in range(ix, L):
+        rx[x] += dX * kx_[x - ix]
+        ry[x] += dY * ky_[x - ix]
+
+
+@njit(cache=True)
 def _coulomb_row(rx, ry, rk, c1, c2, p, load, out):
     """out[x] = F(load) of the sites of one row (see :func:`update_argmax`); vectorised."""
     for x in range(rx.shape[0]):
@@ -71,7 +84,6 @@ def update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
     L = X.shape[0]
     row_f = np.empty(L)
     fmax, brow = -INF, -1
-    off = L - ix
     for y in range(L):
         rx = X[y]
         ry = Y[y]
@@ -79,14 +91,7 @@ def update_argmax(X, Y, KX, KY, iy, ix, dX, dY, K, c1, c2, p, load):
             ky = y - iy
             if ky < 0:
                 ky += L
-            kx_ = KX[ky]
-            ky_ = KY[ky]
-            for x in range(ix):
-                rx[x] += dX * kx_[x + off]
-                ry[x] += dY * ky_[x + off]
-            for x in range(ix, L):
-                rx[x] += dX * kx_[x - ix]
-                ry[x] += dY * ky_[x - ix]
+            add_shifted_rows(rx, ry, KX[ky], KY[ky], ix, dX, dY)
         _coulomb_row(rx, ry, K[y], c1, c2, p, load, row_f)
         m = _row_max(row_f)
         if m > fmax:
