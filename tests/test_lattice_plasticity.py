@@ -49,6 +49,15 @@ def test_apply_event_adds_shifted_propagator_and_finds_minimum():
     assert k == int(np.argmin(expected)) and m == expected.min()
 
 
+@pytest.mark.parametrize("n", [23, 24])
+def test_apply_event_takes_the_first_of_equal_minima(n):
+    x = np.ones((n, n))
+    x[3, n - 2] = x[3, 5] = x[10, 1] = 0.25  # row-major order: (3, 5) comes first
+    g = pl.eshelby_propagator(n)
+    g2 = np.ascontiguousarray(np.concatenate([g, g], axis=1))
+    assert core.apply_event(x, g2, 0, 0.0) == (3 * n + 5, 0.25)
+
+
 # --------------------------------------------------------------------- driving
 @pytest.fixture(scope="module")
 def run32():
