@@ -10,8 +10,7 @@ from sizeeffect.numba_cache import STAMP, refresh, sources_digest
 def _make_package(root, name, with_refresh):
     pkg = root / name
     pkg.mkdir()
-    init = ("from pathlib import Path\nfrom sizeeffect.numba_cache import refresh\n"
-            "refresh(Path(__file__).parent)\n") if with_refresh else ""
+    init = "from sizeeffect.numba_cache import refresh\nrefresh(__file__)\n" if with_refresh else ""
     (pkg / "__init__.py").write_text(init)
     (pkg / "helper.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef f():\n"
                                    "    return 1\n")
@@ -43,16 +42,18 @@ def test_an_edited_helper_reaches_a_cached_caller_only_with_refresh(tmp_path):
 
 
 def test_refresh_drops_cached_code_only_when_a_source_changed(tmp_path):
+    init = tmp_path / "__init__.py"
+    init.write_text("")
     (tmp_path / "a.py").write_text("x = 1\n")
     cache = tmp_path / "__pycache__"
     cache.mkdir()
     (cache / "a.f-3.py311.nbi").write_bytes(b"index")
     (cache / "a.f-3.py311.1.nbc").write_bytes(b"code")
     (cache / "a.cpython-311.pyc").write_bytes(b"bytecode")
-    assert refresh(tmp_path)  # no stamp yet: whatever is cached is of unknown origin
+    assert refresh(init)  # no stamp yet: whatever is cached is of unknown origin
     assert sorted(p.name for p in cache.iterdir()) == sorted([STAMP, "a.cpython-311.pyc"])
     assert (cache / STAMP).read_text() == sources_digest(tmp_path)
     (cache / "a.f-3.py311.nbi").write_bytes(b"index")
-    assert not refresh(tmp_path) and (cache / "a.f-3.py311.nbi").exists()
+    assert not refresh(init) and (cache / "a.f-3.py311.nbi").exists()
     (tmp_path / "a.py").write_text("x = 2\n")
-    assert refresh(tmp_path) and not (cache / "a.f-3.py311.nbi").exists()
+    assert refresh(init) and not (cache / "a.f-3.py311.nbi").exists()

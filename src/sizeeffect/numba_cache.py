@@ -30,9 +30,10 @@ def sources_digest(package_dir: Path) -> str:
     return h.hexdigest()
 
 
-def refresh(package_dir) -> bool:
-    """Drop the cached numba code of ``package_dir`` if its sources changed; True if dropped."""
-    package_dir = Path(package_dir)
+def refresh(package_init) -> bool:
+    """Drop the cached numba code of the subpackage whose ``__init__.py`` is ``package_init``
+    if its sources changed; True if dropped."""
+    package_dir = Path(package_init).parent
     cache = package_dir / "__pycache__"
     digest = sources_digest(package_dir)
     stamp = cache / STAMP

@@ -108,7 +108,7 @@ class CampaignConfig(BaseModel):
             for combo in itertools.product(*(self.sweep[k] for k in keys))
         ]
 
-    def select_groups(self, only: dict[str, str], where: str = "--only") -> list[dict]:
+    def select_groups(self, only: dict[str, str]) -> list[dict]:
         """The groups whose sweep values match ``only`` ({sweep key: value as typed}).
 
         A value matches a sweep value written the same way, or numerically (``30`` = ``30.0``).
@@ -117,10 +117,10 @@ class CampaignConfig(BaseModel):
         for key, text in only.items():
             if key not in self.sweep:
                 keys = ", ".join(self.sweep) or "none"
-                raise InputError(f"{where} {key}={text}: {key!r} is not a [sweep] key of this "
+                raise InputError(f"--only {key}={text}: {key!r} is not a [sweep] key of this "
                                  f"campaign (sweep keys: {keys})")
             if not any(_same_value(v, text) for v in self.sweep[key]):
-                raise InputError(f"{where} {key}={text}: not one of the sweep values "
+                raise InputError(f"--only {key}={text}: not one of the sweep values "
                                  f"{self.sweep[key]}")
         return [g for g in self.groups()
                 if all(_same_value(g[k], text) for k, text in only.items())]

@@ -40,17 +40,17 @@ class RunSummary:
                 f"on {self.executor}")
 
 
-def plan_tasks(config: CampaignConfig, states: dict, only: dict | None = None) -> list[Task]:
+def plan_tasks(config: CampaignConfig, states: dict, groups: list[dict] | None = None
+               ) -> list[Task]:
     """Tasks still to run: not recorded, or failed with attempts left.
 
-    ``only`` ({sweep key: value}) keeps the groups that match it. Ordered index-major (all
-    sizes get their first samples first), largest size first within an index so that long
-    tasks do not end the run alone.
+    ``groups``: the parameter sets to run (default: all of ``config.groups()``). Ordered
+    index-major (all sizes get their first samples first), largest size first within an
+    index so that long tasks do not end the run alone.
     """
     wanted = config.samples_per_size()
     tasks = []
-    chosen = config.select_groups(only) if only else config.groups()
-    groups = [(params_hash(config.model, p), p) for p in chosen]
+    groups = [(params_hash(config.model, p), p) for p in (groups or config.groups())]
     for index in range(max(wanted.values())):
         for size in sorted(wanted, reverse=True):
             if index >= wanted[size]:
@@ -71,8 +71,7 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
     ``only`` ({sweep key: value as typed}) runs just the matching groups (the store still
     records the whole campaign, and a later run without it does the rest).
     """
-    if only:
-        config.select_groups(only)  # bad keys or values are refused before anything starts
+    chosen = config.select_groups(only) if only else None  # refused before anything starts
     for params in config.groups():
         check_params(config.model, params, config.sizes, source)
     executor = make_executor(workers, scheduler)
@@ -86,7 +85,7 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
         print(f"note: {store_path} holds samples made by sizeeffect {', '.join(others)}; new "
               f"ones are made by {__version__} (each sample records its version)", file=sys.stderr)
     states = store.states()
-    queue = deque(plan_tasks(config, states, only))
+    queue = deque(plan_tasks(config, states, chosen))
     attempts = {key: st[1] for key, st in states.items()}
     summary = RunSummary(executor=executor.name)
     run_id = store.start_run(executor.name)

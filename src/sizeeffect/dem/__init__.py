@@ -42,11 +42,9 @@ else NUMBA_NUM_THREADS.
 # wake too slowly for a 0.2 ms step); on a machine loaded by other processes spinning threads
 # made 2 threads 8x slower than 1, where PASSIVE helps.  Set it before the first run.
 
-from pathlib import Path as _Path
-
 from ..numba_cache import refresh as _refresh_numba_cache
 
-_refresh_numba_cache(_Path(__file__).parent)  # before any kernel is loaded from the cache
+_refresh_numba_cache(__file__)  # before any kernel is loaded from the cache
 
 from .cell import AxisControl, CellControl
 from .contacts import ContactLaw

@@ -5,11 +5,9 @@ Modules: kernels (Fourier multipliers), elasticity (exact FFT solver), damage (m
 plasticity (amorphous plasticity).
 """
 
-from pathlib import Path as _Path
-
 from ..numba_cache import refresh as _refresh_numba_cache
 
-_refresh_numba_cache(_Path(__file__).parent)  # before any kernel is loaded from the cache
+_refresh_numba_cache(__file__)  # before any kernel is loaded from the cache
 
 from .damage_fields import effective_modulus
 
