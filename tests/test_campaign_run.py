@@ -89,6 +89,25 @@ def test_adding_sizes_and_samples_runs_only_the_new_ones(tmp_path):
     assert counts.set_index("size").wanted.to_dict() == {4: 7, 8: 5, 16: 2}
 
 
+def test_adding_sweep_values_runs_only_the_new_groups(tmp_path):
+    cols = ["params_hash", "size", "index", "seed", "strength"]
+    run(config(params={}, sweep={"m": [2.0, 4.0]}), tmp_path / "st")
+    before = export_frame(tmp_path / "st")[cols]
+    summary = run(config(params={}, sweep={"m": [2.0, 4.0, 8.0]}), tmp_path / "st")
+    assert summary.done == 10  # the m = 8 group only
+    after = export_frame(tmp_path / "st")[cols]
+    assert len(after) == 30
+    kept = after[after.params_hash.isin(before.params_hash)].reset_index(drop=True)
+    pd.testing.assert_frame_equal(kept, before.reset_index(drop=True))
+    run(config(params={"m": 8.0}), tmp_path / "alone")
+    alone = export_frame(tmp_path / "alone")[cols].reset_index(drop=True)
+    added = after[after.params_hash == params_hash(WL, {"m": 8})].reset_index(drop=True)
+    pd.testing.assert_frame_equal(added, alone)
+    # a fixed parameter that becomes a sweep keeps its group too
+    assert run(config(params={}, sweep={"m": [8.0, 16.0]}), tmp_path / "alone").done == 10
+    assert Store.open(tmp_path / "alone").counts().done.sum() == 20
+
+
 @pytest.mark.parametrize("change, words", [
     (dict(params={"m": 5.0}), "params.m was 4.0, now 5.0"),
     (dict(seed=12), "seed was 11, now 12"),
@@ -96,6 +115,7 @@ def test_adding_sizes_and_samples_runs_only_the_new_ones(tmp_path):
     (dict(sizes=[4]), "size 8 was removed"),
     (dict(samples=3), "went from 5 to 3"),
     (dict(sweep={"dim": [1, 2]}), "sweep.dim"),
+    (dict(params={}, sweep={"m": [5.0, 6.0]}), "params.m was 4.0, now '<absent>'"),
 ])
 def test_changed_campaign_is_refused(tmp_path, change, words):
     run(config(), tmp_path / "st")

@@ -166,24 +166,36 @@ class Store:
                 if meta.get("format") != FORMAT:
                     raise InputError(f"--store {path}: store format {meta.get('format')!r} "
                                      f"is not {FORMAT!r}")
-                diff = _first_difference(json.loads(meta["identity"]), identity)
-                if diff:
+                old_identity = json.loads(meta["identity"])
+                if not self._extends(old_identity, config):
+                    diff = _first_difference(old_identity, identity)
                     raise InputError(
-                        f"--store {path} holds a different campaign ({diff}); only adding sizes "
-                        f"or samples is allowed: use a new --store")
+                        f"--store {path} holds a different campaign ({diff}); only adding sizes, "
+                        f"samples or sweep values is allowed: use a new --store")
                 old_plan = json.loads(meta["plan"])
                 for size, n_old in sorted(old_plan.items(), key=lambda kv: int(kv[0])):
                     if size not in plan:
                         raise InputError(f"--store {path} holds a different campaign (size {size} "
-                                         f"was removed); only adding sizes or samples is allowed")
+                                         f"was removed); only adding sizes, samples or sweep "
+                                         f"values is allowed")
                     if plan[size] < n_old:
                         raise InputError(f"--store {path} holds a different campaign (samples at "
                                          f"size {size} went from {n_old} to {plan[size]}); only "
-                                         f"adding sizes or samples is allowed")
+                                         f"adding sizes, samples or sweep values is allowed")
                 conn.execute("UPDATE meta SET value=? WHERE key='plan'", (_canon(plan),))
+                conn.execute("UPDATE meta SET value=? WHERE key='identity'", (_canon(identity),))
             for params in config.groups():
                 conn.execute("INSERT OR IGNORE INTO groups VALUES (?, ?, ?)",
                              (params_hash(config.model, params), config.model, _canon(params)))
+
+    def _extends(self, old_identity: dict, config: CampaignConfig) -> bool:
+        """Does ``config`` keep the recorded campaign's model, seed and every one of its groups
+        (so that it only adds sweep values, and every stored sample stays valid)?"""
+        if normalise(old_identity.get("seed")) != normalise(config.seed) or \
+                old_identity.get("model") != config.model:
+            return False
+        recorded = {h for (h,) in self.conn.execute("SELECT params_hash FROM groups")}
+        return recorded <= {params_hash(config.model, p) for p in config.groups()}
 
     def close(self):
         self.conn.close()
