@@ -108,6 +108,40 @@ def test_adding_sweep_values_runs_only_the_new_groups(tmp_path):
     assert Store.open(tmp_path / "alone").counts().done.sum() == 20
 
 
+def test_a_run_records_how_many_samples_it_planned(tmp_path):
+    two = config(params={}, sweep={"m": [2.0, 4.0]})
+    run(two, tmp_path / "st", only={"m": "4"})
+    run(config(params={}, sweep={"m": [2.0, 4.0]}, sizes=[4, 8, 16]), tmp_path / "st")
+    runs = Store.open(tmp_path / "st").runs()
+    assert [r["planned"] for r in runs] == [10, 3 * 5 + 5]  # then m = 2 everywhere, m = 4 at 16
+
+
+def test_status_time_left_counts_what_the_run_planned():
+    from datetime import datetime, timedelta, timezone
+
+    from sizeeffect.campaign.cli import _rate_text
+
+    class Done:
+        def done_since(self, started):
+            return 10, None
+
+    started = (datetime.now(timezone.utc) - timedelta(seconds=100)).isoformat()
+    text = _rate_text(Done(), started, planned=30, pending=1000)
+    assert "10 of 30 samples" in text and "about 3.3 min left" in text  # 20 at 0.1 per second
+    assert "about 166.7 min left" in _rate_text(Done(), started, None, 1000)
+
+
+def test_store_from_before_the_planned_column_is_read_and_upgraded(tmp_path):
+    run(config(), tmp_path / "st")
+    conn = sqlite3.connect(tmp_path / "st" / "catalog.sqlite")
+    conn.execute("ALTER TABLE runs DROP COLUMN planned")
+    conn.commit()
+    conn.close()
+    assert Store.open(tmp_path / "st").runs()[0]["planned"] is None
+    assert run(config(samples=6), tmp_path / "st").done == 2
+    assert [r["planned"] for r in Store.open(tmp_path / "st").runs()] == [None, 2]
+
+
 @pytest.mark.parametrize("change, words", [
     (dict(params={"m": 5.0}), "params.m was 4.0, now 5.0"),
     (dict(seed=12), "seed was 11, now 12"),

@@ -109,7 +109,8 @@ def status(store_dir, n_errors):
             state = f"last run {last['outcome']} at {last['finished']}"
         elif run_is_alive(last):
             state = f"running now (pid {last['pid']}, {last['executor']}, since {last['started']})"
-            state += _rate_text(store, last["started"], int(counts.pending.sum()))
+            state += _rate_text(store, last["started"], last["planned"],
+                                int(counts.pending.sum()))
         elif last["host"] != socket.gethostname():
             state = (f"a run started {last['started']} on host {last['host']} (pid {last['pid']}) "
                      f"has not finished: running there, or stopped abruptly")
@@ -227,7 +228,9 @@ def report(store_dir, out, bootstrap, seed, n_curves):
     click.echo(f"{out}: report written", err=True)
 
 
-def _rate_text(store, started: str, pending: int) -> str:
+def _rate_text(store, started: str, planned: int | None, pending: int) -> str:
+    """Samples done by the running run, its rate and the time left for what it planned
+    (all pending samples for runs recorded before stores kept ``planned``)."""
     from datetime import datetime, timezone
 
     n, _ = store.done_since(started)
@@ -235,9 +238,10 @@ def _rate_text(store, started: str, pending: int) -> str:
     if n == 0 or elapsed <= 0:
         return ""
     rate = n / elapsed
-    left = pending / rate
+    left = (max(planned - n, 0) if planned is not None else pending) / rate
     left_text = f"{left:.0f} s" if left < 120 else f"{left / 60:.1f} min"
-    return f": {n} samples in this run, {rate * 60:.3g}/min, about {left_text} left"
+    of = f" of {planned}" if planned is not None else ""
+    return f": {n}{of} samples in this run, {rate * 60:.3g}/min, about {left_text} left"
 
 
 def _models(groups: dict) -> str:

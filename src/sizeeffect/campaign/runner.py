@@ -88,7 +88,7 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
     queue = deque(plan_tasks(config, states, chosen))
     attempts = {key: st[1] for key, st in states.items()}
     summary = RunSummary(executor=executor.name)
-    run_id = store.start_run(executor.name)
+    run_id = store.start_run(executor.name, len(queue))
     bar = _progress_bar(len(queue), progress)
     in_flight = {}
     # tasks that were running when a worker process died: rerun one at a time, so that a

@@ -51,8 +51,10 @@ CREATE TABLE IF NOT EXISTS samples(
     PRIMARY KEY (params_hash, size, idx));
 CREATE TABLE IF NOT EXISTS runs(
     id INTEGER PRIMARY KEY, pid INTEGER, host TEXT, executor TEXT, started TEXT,
-    finished TEXT, outcome TEXT, version TEXT);
+    finished TEXT, outcome TEXT, version TEXT, planned INTEGER);
 """
+RUN_COLUMNS = ["id", "pid", "host", "executor", "started", "finished", "outcome", "version",
+               "planned"]  # planned (samples this run set out to compute) added 13 Dec 2026
 
 
 def _now() -> str:
@@ -69,6 +71,10 @@ def _json_default(value):
 
 def _canon(obj) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_json_default)
+
+
+def _columns(conn: sqlite3.Connection, table: str) -> list[str]:
+    return [row[1] for row in conn.execute(f"PRAGMA table_info({table})")]
 
 
 def _first_difference(old: dict, new: dict, prefix="") -> str:
@@ -134,6 +140,8 @@ class Store:
             conn.execute("PRAGMA journal_mode=WAL")
             conn.execute("PRAGMA synchronous=NORMAL")
             conn.executescript(_SCHEMA)
+            if "planned" not in _columns(conn, "runs"):  # a store made before the column
+                conn.execute("ALTER TABLE runs ADD COLUMN planned INTEGER")
         except sqlite3.DatabaseError as exc:
             lock.close()
             raise InputError(f"--store {path}: unreadable catalog {CATALOG} ({exc})") from None
@@ -276,9 +284,10 @@ class Store:
         return int(n), last
 
     def runs(self) -> list[dict]:
-        cols = ["id", "pid", "host", "executor", "started", "finished", "outcome", "version"]
+        """Every run, oldest first (``planned`` is None for runs of older stores)."""
+        cols = [c for c in RUN_COLUMNS if c in _columns(self.conn, "runs")]
         rows = self.conn.execute(f"SELECT {', '.join(cols)} FROM runs ORDER BY id")
-        return [dict(zip(cols, r)) for r in rows]
+        return [{c: None for c in RUN_COLUMNS} | dict(zip(cols, r)) for r in rows]
 
     def samples(self, status: str | None = "done") -> pd.DataFrame:
         """One row per sample: params_hash, model, size, index, seed, strength, other scalars...
@@ -364,11 +373,13 @@ class Store:
                  curves_file, fields_file,
                  _now()))
 
-    def start_run(self, executor: str) -> int:
+    def start_run(self, executor: str, planned: int) -> int:
+        """Record a run that sets out to compute ``planned`` samples; its id."""
         with self._write():
             cur = self.conn.execute(
-                "INSERT INTO runs (pid, host, executor, started, version) VALUES (?,?,?,?,?)",
-                (os.getpid(), socket.gethostname(), executor, _now(), __version__))
+                "INSERT INTO runs (pid, host, executor, started, version, planned) "
+                "VALUES (?,?,?,?,?,?)",
+                (os.getpid(), socket.gethostname(), executor, _now(), __version__, planned))
         return cur.lastrowid
 
     def finish_run(self, run_id: int, outcome: str):
