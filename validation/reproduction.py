@@ -285,6 +285,24 @@ def damage_state_rows(frame: pd.DataFrame) -> list[list]:
     return rows
 
 
+def damage_route_rows(frame: pd.DataFrame) -> list[list]:
+    """Two failure routes, per group and size: skewness of the strength, its correlation with
+    D_bar at the peak, and D_bar at the peak and events per site of the weaker half of the
+    samples against the strongest tenth."""
+    from scipy import stats
+
+    rows = []
+    for label, g in frame.groupby("group", sort=True):
+        for size, h in g.groupby("size"):
+            h = h.sort_values("strength")
+            weak, strong = h.iloc[:len(h) // 2], h.iloc[-max(len(h) // 10, 1):]
+            cells = [f"{part.dbar_at_peak.mean():.3f} / {(part.events / size ** 2).mean():.2f}"
+                     for part in (weak, strong)]
+            rows.append([label, f"{size:g}", len(h), f"{stats.skew(h.strength):.2f}",
+                         f"{np.corrcoef(h.strength, h.dbar_at_peak)[0, 1]:.2f}", *cells])
+    return rows
+
+
 def _finite(v) -> float:
     return float(v) if v is not None and np.isfinite(v) else float("nan")
 
@@ -374,6 +392,12 @@ def main(argv=None):
             out.append(md_table(["group", "L", "samples", "mean strength ± s.d.",
                                  "D_bar at peak: mean [min, max]", "events per site"],
                                 damage_state_rows(frame)) + "\n")
+            out.append("### damage: two failure routes (weaker half against strongest tenth)\n")
+            out.append(md_table(["group", "L", "samples", "skewness of the strength",
+                                 "corr(strength, D_bar at peak)",
+                                 "weaker half: D_bar at peak / events per site",
+                                 "strongest tenth: D_bar at peak / events per site"],
+                                damage_route_rows(frame)) + "\n")
         try:
             fits = fit_store(name, a.bootstrap)
         except InputError as exc:   # e.g. a size with one sample so far
