@@ -75,6 +75,7 @@ def test_bad_files_name_file_and_key(tmp_path, change, key, words):
 
 def test_sweep_errors(tmp_path):
     for sweep, words in [('protocol = []', "empty"), ('protocol = ["HC", "HC"]', "repeats"),
+                         ('confinement = [1, 1.0]', "repeats"),  # one group
                          ('disorder = [0.1, 0.2]', r"also in \[params\]")]:
         with pytest.raises(InputError, match=words):
             load_config(write(tmp_path, GOOD + "[sweep]\n" + sweep + "\n"))

@@ -103,9 +103,21 @@ def test_adding_sweep_values_runs_only_the_new_groups(tmp_path):
     alone = export_frame(tmp_path / "alone")[cols].reset_index(drop=True)
     added = after[after.params_hash == params_hash(WL, {"m": 8})].reset_index(drop=True)
     pd.testing.assert_frame_equal(added, alone)
+    identity = json.loads(Store.open(tmp_path / "st").meta()["identity"])
+    assert identity["sweep"] == {"m": [2, 4, 8]}  # the store now records the larger sweep
     # a fixed parameter that becomes a sweep keeps its group too
     assert run(config(params={}, sweep={"m": [8.0, 16.0]}), tmp_path / "alone").done == 10
     assert Store.open(tmp_path / "alone").counts().done.sum() == 20
+
+
+def test_a_group_without_samples_can_leave_the_sweep(tmp_path):
+    run(config(params={}, sweep={"m": [2.0, 4.0]}), tmp_path / "st")
+    typo = config(params={}, sweep={"m": [2.0, 4.0, 400.0]})
+    assert run(typo, tmp_path / "st", only={"m": "2"}).done == 0  # 400 recorded, never run
+    assert len(Store.open(tmp_path / "st").groups()) == 3
+    assert run(config(params={}, sweep={"m": [2.0, 4.0, 8.0]}), tmp_path / "st").done == 10
+    groups = Store.open(tmp_path / "st").groups()
+    assert sorted(g["params"]["m"] for g in groups.values()) == [2, 4, 8]
 
 
 def test_a_run_records_how_many_samples_it_planned(tmp_path):
@@ -148,8 +160,9 @@ def test_store_from_before_the_planned_column_is_read_and_upgraded(tmp_path):
     (dict(model="campaign_models:flaky", params={}), "model was"),
     (dict(sizes=[4]), "size 8 was removed"),
     (dict(samples=3), "went from 5 to 3"),
-    (dict(sweep={"dim": [1, 2]}), "sweep.dim"),
-    (dict(params={}, sweep={"m": [5.0, 6.0]}), "params.m was 4.0, now '<absent>'"),
+    (dict(sweep={"dim": [1, 2]}), "sweep.dim was '<absent>', now [1, 2]: its group m=4.0 with "
+                                  "10 samples is not in the new file"),
+    (dict(params={}, sweep={"m": [5.0, 6.0]}), "its group m=4.0 with 10 samples is not in"),
 ])
 def test_changed_campaign_is_refused(tmp_path, change, words):
     run(config(), tmp_path / "st")

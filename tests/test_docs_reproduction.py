@@ -24,7 +24,7 @@ def test_every_generated_table_is_quoted_verbatim():
     generated = _tables((DOCS / "data" / "repro_tables.md").read_text())
     assert len(generated) >= 10
     document = "\n".join(line.strip() for line in (DOCS / "REPRODUCTION.md").read_text().splitlines())
-    stale = [t.splitlines()[2][:70] for t in generated if t not in document]
+    stale = [t.splitlines()[-1][:70] for t in generated if t not in document]
     assert not stale, f"tables of docs/data/repro_tables.md not in REPRODUCTION.md: {stale}"
 
 

@@ -294,6 +294,8 @@ def damage_route_rows(frame: pd.DataFrame) -> list[list]:
     rows = []
     for label, g in frame.groupby("group", sort=True):
         for size, h in g.groupby("size"):
+            if len(h) < 2:
+                continue
             h = h.sort_values("strength")
             weak, strong = h.iloc[:len(h) // 2], h.iloc[-max(len(h) // 10, 1):]
             cells = [f"{part.dbar_at_peak.mean():.3f} / {(part.events / size ** 2).mean():.2f}"

@@ -85,7 +85,7 @@ class CampaignConfig(BaseModel):
         for key, values in self.sweep.items():
             if not values:
                 raise ValueError(f"sweep.{key}: is an empty list")
-            if len({json.dumps(v) for v in values}) != len(values):
+            if len({json.dumps(normalise(v)) for v in values}) != len(values):  # 4 = 4.0
                 raise ValueError(f"sweep.{key}: repeats a value {values}")
         both = set(self.params) & set(self.sweep)
         if both:

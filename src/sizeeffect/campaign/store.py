@@ -174,12 +174,11 @@ class Store:
                 if meta.get("format") != FORMAT:
                     raise InputError(f"--store {path}: store format {meta.get('format')!r} "
                                      f"is not {FORMAT!r}")
-                old_identity = json.loads(meta["identity"])
-                if not self._extends(old_identity, config):
-                    diff = _first_difference(old_identity, identity)
+                reason = self._incompatibility(json.loads(meta["identity"]), config)
+                if reason:
                     raise InputError(
-                        f"--store {path} holds a different campaign ({diff}); only adding sizes, "
-                        f"samples or sweep values is allowed: use a new --store")
+                        f"--store {path} holds a different campaign ({reason}); only adding "
+                        f"sizes, samples or sweep values is allowed: use a new --store")
                 old_plan = json.loads(meta["plan"])
                 for size, n_old in sorted(old_plan.items(), key=lambda kv: int(kv[0])):
                     if size not in plan:
@@ -192,18 +191,34 @@ class Store:
                                          f"adding sizes, samples or sweep values is allowed")
                 conn.execute("UPDATE meta SET value=? WHERE key='plan'", (_canon(plan),))
                 conn.execute("UPDATE meta SET value=? WHERE key='identity'", (_canon(identity),))
-            for params in config.groups():
+            wanted = {params_hash(config.model, p): p for p in config.groups()}
+            # groups without samples that the file no longer has (e.g. a mistyped sweep value)
+            for (grp,) in conn.execute("SELECT params_hash FROM groups WHERE params_hash NOT IN "
+                                       "(SELECT DISTINCT params_hash FROM samples)").fetchall():
+                if grp not in wanted:
+                    conn.execute("DELETE FROM groups WHERE params_hash=?", (grp,))
+            for grp, params in wanted.items():
                 conn.execute("INSERT OR IGNORE INTO groups VALUES (?, ?, ?)",
-                             (params_hash(config.model, params), config.model, _canon(params)))
+                             (grp, config.model, _canon(params)))
 
-    def _extends(self, old_identity: dict, config: CampaignConfig) -> bool:
-        """Does ``config`` keep the recorded campaign's model, seed and every one of its groups
-        (so that it only adds sweep values, and every stored sample stays valid)?"""
-        if normalise(old_identity.get("seed")) != normalise(config.seed) or \
-                old_identity.get("model") != config.model:
-            return False
-        recorded = {h for (h,) in self.conn.execute("SELECT params_hash FROM groups")}
-        return recorded <= {params_hash(config.model, p) for p in config.groups()}
+    def _incompatibility(self, old_identity: dict, config: CampaignConfig) -> str:
+        """Why ``config`` cannot continue the recorded campaign ("" if it can): a changed model
+        or seed, or a group with stored samples that the new file no longer has.  Added sweep
+        values (new groups) are fine: every stored sample stays valid."""
+        identity = config.identity()
+        kept = {k: old_identity.get(k) for k in ("model", "seed")}
+        diff = _first_difference(kept, {k: identity[k] for k in kept})
+        if diff:
+            return diff
+        wanted = {params_hash(config.model, p) for p in config.groups()}
+        for grp, n, params in self.conn.execute(
+                "SELECT s.params_hash, COUNT(*), g.params FROM samples s JOIN groups g "
+                "USING (params_hash) GROUP BY s.params_hash ORDER BY s.params_hash"):
+            if grp not in wanted:
+                text = ", ".join(f"{k}={v}" for k, v in json.loads(params).items()) or "defaults"
+                return (f"{_first_difference(old_identity, identity)}: its group {text} with "
+                        f"{n} samples is not in the new file")
+        return ""
 
     def close(self):
         self.conn.close()
