@@ -149,7 +149,20 @@ def test_store_from_before_the_planned_column_is_read_and_upgraded(tmp_path):
     conn.execute("ALTER TABLE runs DROP COLUMN planned")
     conn.commit()
     conn.close()
-    assert Store.open(tmp_path / "st").runs()[0]["planned"] is None
+    store = Store.open(tmp_path / "st")
+    assert store.runs()[0]["planned"] is None
+    store.close()
+
+    def run_columns():
+        conn = sqlite3.connect(tmp_path / "st" / "catalog.sqlite")
+        try:
+            return [row[1] for row in conn.execute("PRAGMA table_info(runs)")]
+        finally:
+            conn.close()
+
+    with pytest.raises(InputError, match="seed was 11, now 12"):
+        run(config(seed=12), tmp_path / "st")
+    assert "planned" not in run_columns()  # a refused campaign does not upgrade the store
     assert run(config(samples=6), tmp_path / "st").done == 2
     assert [r["planned"] for r in Store.open(tmp_path / "st").runs()] == [None, 2]
 
@@ -167,9 +180,11 @@ def test_store_from_before_the_planned_column_is_read_and_upgraded(tmp_path):
 def test_changed_campaign_is_refused(tmp_path, change, words):
     run(config(), tmp_path / "st")
     before = export_frame(tmp_path / "st")
+    catalog = (tmp_path / "st" / "catalog.sqlite").read_bytes()
     with pytest.raises(InputError, match="holds a different campaign") as info:
         run(config(**change), tmp_path / "st")
     assert words in str(info.value)
+    assert (tmp_path / "st" / "catalog.sqlite").read_bytes() == catalog  # not a byte changed
     pd.testing.assert_frame_equal(export_frame(tmp_path / "st"), before)
 
 

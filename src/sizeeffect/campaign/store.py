@@ -140,8 +140,6 @@ class Store:
             conn.execute("PRAGMA journal_mode=WAL")
             conn.execute("PRAGMA synchronous=NORMAL")
             conn.executescript(_SCHEMA)
-            if "planned" not in _columns(conn, "runs"):  # a store made before the column
-                conn.execute("ALTER TABLE runs ADD COLUMN planned INTEGER")
         except sqlite3.DatabaseError as exc:
             lock.close()
             raise InputError(f"--store {path}: unreadable catalog {CATALOG} ({exc})") from None
@@ -159,7 +157,9 @@ class Store:
         conn, path = self.conn, self.path
         plan = {str(k): v for k, v in config.samples_per_size().items()}
         identity = config.identity()
-        with self._write():
+        with self._write():  # all or nothing: a refused campaign leaves the store as it was
+            if "planned" not in _columns(conn, "runs"):  # a store made before the column
+                conn.execute("ALTER TABLE runs ADD COLUMN planned INTEGER")
             meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
             if meta and conn.execute("SELECT COUNT(*) FROM samples").fetchone()[0] == 0:
                 # nothing recorded yet (e.g. a first run refused by the model): start afresh
