@@ -41,7 +41,8 @@ def run(campaign_file, store_dir, workers, scheduler, progress, only):
     """Run the missing samples of CAMPAIGN.toml into the store (resumes a stopped run).
 
     An existing store accepts the campaign only if it differs by added sizes,
-    samples or sweep values (every group it holds must still be in the file). Failed samples are recorded with their error and retried up to
+    samples or sweep values (every group holding samples must still be in the
+    file). Failed samples are recorded with their error and retried up to
     max_attempts; Ctrl-C (or SIGTERM) stops and keeps what is done.
 
     \b

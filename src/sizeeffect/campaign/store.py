@@ -157,6 +157,7 @@ class Store:
         conn, path = self.conn, self.path
         plan = {str(k): v for k, v in config.samples_per_size().items()}
         identity = config.identity()
+        wanted = {params_hash(config.model, p): p for p in config.groups()}
         with self._write():  # all or nothing: a refused campaign leaves the store as it was
             if "planned" not in _columns(conn, "runs"):  # a store made before the column
                 conn.execute("ALTER TABLE runs ADD COLUMN planned INTEGER")
@@ -174,7 +175,7 @@ class Store:
                 if meta.get("format") != FORMAT:
                     raise InputError(f"--store {path}: store format {meta.get('format')!r} "
                                      f"is not {FORMAT!r}")
-                reason = self._incompatibility(json.loads(meta["identity"]), config)
+                reason = self._incompatibility(json.loads(meta["identity"]), identity, wanted)
                 if reason:
                     raise InputError(
                         f"--store {path} holds a different campaign ({reason}); only adding "
@@ -191,7 +192,6 @@ class Store:
                                          f"adding sizes, samples or sweep values is allowed")
                 conn.execute("UPDATE meta SET value=? WHERE key='plan'", (_canon(plan),))
                 conn.execute("UPDATE meta SET value=? WHERE key='identity'", (_canon(identity),))
-            wanted = {params_hash(config.model, p): p for p in config.groups()}
             # groups without samples that the file no longer has (e.g. a mistyped sweep value)
             for (grp,) in conn.execute("SELECT params_hash FROM groups WHERE params_hash NOT IN "
                                        "(SELECT DISTINCT params_hash FROM samples)").fetchall():
@@ -201,16 +201,15 @@ class Store:
                 conn.execute("INSERT OR IGNORE INTO groups VALUES (?, ?, ?)",
                              (grp, config.model, _canon(params)))
 
-    def _incompatibility(self, old_identity: dict, config: CampaignConfig) -> str:
-        """Why ``config`` cannot continue the recorded campaign ("" if it can): a changed model
-        or seed, or a group with stored samples that the new file no longer has.  Added sweep
-        values (new groups) are fine: every stored sample stays valid."""
-        identity = config.identity()
+    def _incompatibility(self, old_identity: dict, identity: dict, wanted: dict) -> str:
+        """Why the campaign ``identity`` with groups ``wanted`` (params hash -> params) cannot
+        continue the recorded one ("" if it can): a changed model or seed, or a group with
+        stored samples that it no longer has.  Added sweep values (new groups) are fine: every
+        stored sample stays valid."""
         kept = {k: old_identity.get(k) for k in ("model", "seed")}
         diff = _first_difference(kept, {k: identity[k] for k in kept})
         if diff:
             return diff
-        wanted = {params_hash(config.model, p) for p in config.groups()}
         for grp, n, params in self.conn.execute(
                 "SELECT s.params_hash, COUNT(*), g.params FROM samples s JOIN groups g "
                 "USING (params_hash) GROUP BY s.params_hash ORDER BY s.params_hash"):
