@@ -334,6 +334,23 @@ def test_every_command_has_help_and_bad_store_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "x.csv").exists() and not (tmp_path / "r.html").exists()
 
 
+def test_an_output_in_a_missing_directory_is_one_line_naming_the_flag(tmp_path, capsys):
+    from sizeeffect.cli import main
+
+    # checked before the store is read: the store here is not even a store
+    missing = tmp_path / "no_such_dir"
+    for cmd, flag, name in ((["export", "--csv"], "--csv", "x.csv"),
+                            (["fit", "--json"], "--json", "f.json"),
+                            (["fit", "--plot"], "--plot", "f.png"),
+                            (["report", "--out"], "--out", "r.html")):
+        with pytest.raises(SystemExit) as info:
+            main(["campaign", cmd[0], str(tmp_path), cmd[1], str(missing / name)])
+        assert info.value.code == 2
+        assert capsys.readouterr().err == (f"error: option '{flag}': directory "
+                                           f"'{missing}' does not exist\n")
+    assert not missing.exists()
+
+
 def test_curves_and_fields_can_be_left_out(tmp_path):
     run(config(store_curves=False, store_fields=False), tmp_path / "st", workers=1)
     assert not list((tmp_path / "st").rglob("*.parquet")) and not list((tmp_path / "st").rglob("*.h5"))

@@ -73,10 +73,14 @@ def dumps(obj) -> str:
     return json.dumps(jsonable(obj), indent=2, allow_nan=False)
 
 
+def write_text(path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (see :func:`atomic_write`)."""
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+
+
 def write_json(path, obj) -> None:
     """Write ``obj`` as strict JSON, atomically."""
-    text = dumps(obj) + "\n"
-    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+    write_text(path, dumps(obj) + "\n")
 
 
 def save_figure(fig, path, dpi: int = 110) -> None:

@@ -6,7 +6,6 @@ import json
 import math
 import signal
 import socket
-from pathlib import Path
 
 import click
 
@@ -158,10 +157,12 @@ def export(store_dir, csv_out, failed):
     The CSV is read as it is by `sizeeffect fit` (add `--group-col group` when
     the store holds several groups).
     """
-    from .report import export_frame, write_text_atomic
+    from ..outputs import output_path, write_text
+    from .report import export_frame
 
+    output_path(csv_out, "--csv")
     frame = export_frame(store_dir, include_failed=failed)
-    write_text_atomic(csv_out, frame.to_csv(index=False))
+    write_text(csv_out, frame.to_csv(index=False))
     click.echo(f"{csv_out}: {len(frame)} samples", err=True)
 
 
@@ -185,16 +186,16 @@ def export(store_dir, csv_out, failed):
 def fit(store_dir, law, method, bootstrap, seed, dim, fmt, json_out, plot_out):
     """Fit the size-effect laws to the done samples: a Table S1-like row per group."""
     from ..scaling.tables import format_tables
-    from .report import fit_groups, fits_json, write_text_atomic
+    from ..outputs import output_path, write_text
+    from .report import fit_groups, fits_json
 
-    for out in (json_out, plot_out):
-        if out and not Path(out).parent.exists():
-            raise InputError(f"{out}: directory {Path(out).parent} does not exist")
+    output_path(json_out, "--json")
+    output_path(plot_out, "--plot")
     fits = fit_groups(store_dir, laws=law, method=method, bootstrap=bootstrap, seed=seed,
                       dim=dim)
     reports = {label: rep for label, (rep, _) in fits.items()}
     if json_out:
-        write_text_atomic(json_out, json.dumps(fits_json(fits), indent=1, allow_nan=False) + "\n")
+        write_text(json_out, json.dumps(fits_json(fits), indent=1, allow_nan=False) + "\n")
     if plot_out:
         from ..outputs import save_figure
         from ..scaling.plots import plot_reports
@@ -224,12 +225,12 @@ def fit(store_dir, law, method, bootstrap, seed, dim, fmt, json_out, plot_out):
               help="How many stress-strain curves to draw per group.")
 def report(store_dir, out, bootstrap, seed, n_curves):
     """One self-contained HTML page: fit tables, scaling figures, curves and fields."""
-    from .report import html_report, write_text_atomic
+    from ..outputs import output_path, write_text
+    from .report import html_report
 
-    if not Path(out).parent.exists():
-        raise InputError(f"--out {out}: directory {Path(out).parent} does not exist")
+    output_path(out, "--out")
     page = html_report(store_dir, bootstrap=bootstrap, seed=seed, n_curves=n_curves)
-    write_text_atomic(out, page)
+    write_text(out, page)
     click.echo(f"{out}: report written", err=True)
 
 

@@ -11,7 +11,6 @@ import html
 import io
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -298,15 +297,3 @@ def html_report(store_dir, bootstrap: int = 0, seed: int | None = None, n_curves
     finally:
         store.close()
     return "".join(parts)
-
-
-def write_text_atomic(path, text: str) -> None:
-    """Write a file whole or not at all (temporary name, then rename)."""
-    path = Path(path)
-    if not path.parent.exists():
-        raise InputError(f"{path}: directory {path.parent} does not exist")
-    if path.is_dir():
-        raise InputError(f"{path}: is a directory")
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
