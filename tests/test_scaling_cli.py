@@ -182,6 +182,20 @@ def test_output_helpers_refuse_bad_paths_and_never_leave_half_files(tmp_path):
     assert jsonable({"a": np.float64("nan"), "b": [np.int64(3), np.inf]}) == {"a": None, "b": [3, None]}
 
 
+def test_an_output_file_gets_the_mode_of_a_new_file(tmp_path):
+    """The temporary file of an atomic write is 0600; the file written gets the mode any new
+    file gets under the process's umask (0644 under the usual 022)."""
+    import stat
+
+    from sizeeffect.outputs import write_text
+
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    write_text(tmp_path / "out.txt", "x")
+    mode = stat.S_IMODE((tmp_path / "out.txt").stat().st_mode)
+    assert mode == stat.S_IMODE(plain.stat().st_mode)
+
+
 def test_exit_status_of_a_command_reaches_the_shell(monkeypatch, capsys):
     """A command ending in click's Exit(n) makes the process exit n (not 0)."""
     import click

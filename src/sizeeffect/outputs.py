@@ -38,6 +38,15 @@ def output_path(path, option: str, suffixes: str | tuple[str, ...] | None = None
     return p
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
 def atomic_write(path, write) -> None:
     """Call ``write(tmp_name)`` on a temporary file beside ``path``, then rename it to
     ``path``; on any failure the temporary file is removed and ``path`` is untouched."""
@@ -47,6 +56,7 @@ def atomic_write(path, write) -> None:
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it 0600: give it a new file's mode
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

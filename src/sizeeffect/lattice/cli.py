@@ -15,3 +15,40 @@ from .._clitools import LazyGroup
 )
 def lattice():
     """FFT-based lattice models: compressive damage, amorphous plasticity and Coulomb plasticity."""
+
+
+def sample_outputs(*, scalars: str, field: str, table_flag: str, table: str, plot: str):
+    """The output options of a lattice sample command: ``--json`` (the scalars), ``--fields``
+    (.npz), a CSV table under ``table_flag`` (``--avalanches`` or ``--events``) and ``--plot``
+    (.png); the help texts name what each holds.  Every path is checked before the command
+    runs (one error line naming the flag); the command gets one argument ``write``:
+    ``write(result, plot_run)`` writes the files asked for, and the scalars to stdout when
+    ``--json`` is not given."""
+    import functools
+
+    from ..outputs import output_path, write_sample_outputs
+
+    def decorate(command):
+        @functools.wraps(command)
+        def run(*args, json_out, fields_out, table_out, plot_out, **kwargs):
+            paths = dict(json_path=output_path(json_out, "--json"),
+                         fields_path=output_path(fields_out, "--fields", ".npz"),
+                         table_path=output_path(table_out, table_flag),
+                         plot_path=output_path(plot_out, "--plot", ".png"))
+
+            def write(result, plot_run):
+                write_sample_outputs(result, plot=plot_run, **paths)
+
+            return command(*args, write=write, **kwargs)
+
+        path = click.Path(dir_okay=False)
+        for option in reversed((
+                click.option("--json", "json_out", type=path, help=f"Write {scalars} as JSON."),
+                click.option("--fields", "fields_out", type=path,
+                             help=f"Write {field} in an .npz file."),
+                click.option(table_flag, "table_out", type=path, help=f"Write {table} as CSV."),
+                click.option("--plot", "plot_out", type=path, help=f"Write a PNG of {plot}."))):
+            run = option(run)
+        return run
+
+    return decorate

@@ -6,7 +6,7 @@ from __future__ import annotations
 import click
 
 from ...errors import InputError
-from ...outputs import output_path, write_sample_outputs
+from ..cli import sample_outputs
 from .params import CHOICES, DEFAULTS as _D
 
 
@@ -58,15 +58,11 @@ from .params import CHOICES, DEFAULTS as _D
 @click.option("--max-events", default=None, type=int, help="Event limit [default: 50 L^2].")
 @click.option("--snapshot-every", default=0, show_default=True, type=int,
               help="Keep the damage field every n events (array 'damage_snapshots' in --fields).")
-@click.option("--json", "json_out", type=click.Path(dir_okay=False),
-              help="Write the scalars (strength, peak_deviator, events, avalanches, ...) as JSON.")
-@click.option("--fields", "fields_out", type=click.Path(dir_okay=False),
-              help="Write the final damage as array 'damage' (L x L) in an .npz file.")
-@click.option("--events", "events_out", type=click.Path(dir_okay=False),
-              help="Write the event catalogue (load, strain, site, avalanche, D_bar) as CSV.")
-@click.option("--plot", "plot_out", type=click.Path(dir_okay=False),
-              help="Write a PNG of the damage field and the stress-strain curve.")
-def damage(size, seed, json_out, fields_out, events_out, plot_out, **params):
+@sample_outputs(scalars="the scalars (strength, peak_deviator, events, avalanches, ...)",
+                field="the final damage as array 'damage' (L x L)",
+                table_flag="--events", table="the event catalogue (load, strain, site, avalanche, D_bar)",
+                plot="the damage field and the stress-strain curve")
+def damage(size, seed, write, **params):
     """Compressive damage (SI Eq. S5-S17): Coulomb damage with S8 elastic interactions.
 
     Axial load on y, confinement on x, compression positive; stresses in units of the
@@ -80,12 +76,7 @@ def damage(size, seed, json_out, fields_out, events_out, plot_out, **params):
         raise InputError(f"option '--seed': expected a non-negative integer, got {seed}")
     params = {k: v for k, v in params.items() if v is not None or k not in ("failure_size", "max_events")}
     checked = validate(size, **params)
-    json_p = output_path(json_out, "--json")
-    fields_p = output_path(fields_out, "--fields", ".npz")
-    events_p = output_path(events_out, "--events")
-    plot_p = output_path(plot_out, "--plot", ".png")
     res = DamageModel(size, seed, checked).run()
     from .plot import plot_run
 
-    write_sample_outputs(res, json_path=json_p, fields_path=fields_p, table_path=events_p,
-                         plot_path=plot_p, plot=plot_run)
+    write(res, plot_run)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import click
 
 from ...errors import InputError
-from ...outputs import output_path, write_sample_outputs
+from ..cli import sample_outputs
 from . import model
 
 _D = model.DEFAULTS
@@ -37,15 +37,11 @@ _D = model.DEFAULTS
 @click.option("--kernel-order", default=_D["kernel_order"], show_default=True,
               type=click.Choice(["2", "4"]), callback=lambda c, p, v: int(v),
               help="Lattice symbols of the propagator: 2 (a = 2 - 2cos q) or 4 (fourth order).")
-@click.option("--json", "json_out", type=click.Path(dir_okay=False),
-              help="Write the scalars (strength, events, avalanches, ...) as JSON.")
-@click.option("--fields", "fields_out", type=click.Path(dir_okay=False),
-              help="Write the final plastic strain as array 'eps_p' (L x L) in an .npz file.")
-@click.option("--avalanches", "aval_out", type=click.Path(dir_okay=False),
-              help="Write the avalanche catalogue (one row per avalanche) as CSV.")
-@click.option("--plot", "plot_out", type=click.Path(dir_okay=False),
-              help="Write a PNG of the eps_p field and the stress-strain curve.")
-def plasticity(size, seed, json_out, fields_out, aval_out, plot_out, **params):
+@sample_outputs(scalars="the scalars (strength, events, avalanches, ...)",
+                field="the final plastic strain as array 'eps_p' (L x L)",
+                table_flag="--avalanches", table="the avalanche catalogue (one row per avalanche)",
+                plot="the eps_p field and the stress-strain curve")
+def plasticity(size, seed, write, **params):
     """Amorphous plasticity (SI Eq. S3-S4) under extremal strain-controlled driving.
 
     Stresses in units of the mean threshold, shear modulus 1; shear stress and
@@ -55,12 +51,7 @@ def plasticity(size, seed, json_out, fields_out, aval_out, plot_out, **params):
     model.validate(size, **params)
     if seed < 0:
         raise InputError(f"option '--seed': expected a non-negative integer, got {seed}")
-    json_p = output_path(json_out, "--json")
-    fields_p = output_path(fields_out, "--fields", ".npz")
-    aval_p = output_path(aval_out, "--avalanches")
-    plot_p = output_path(plot_out, "--plot", ".png")
     res = model.simulate(size, seed, **params)
     from .plot import plot_run
 
-    write_sample_outputs(res, json_path=json_p, fields_path=fields_p, table_path=aval_p,
-                         plot_path=plot_p, plot=plot_run)
+    write(res, plot_run)
