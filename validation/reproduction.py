@@ -25,7 +25,10 @@ and ``repro_dem_window_fit.png``.
 DEM at L = 20: the campaign's samples against the validation study's (docs/data/dem_biaxial.csv).
 DEM fit method: the depinning law fitted by the specimen MLE and by the joint WLS of the per-size
 means and standard deviations (``repro_dem_methods.json``; the SI does not say which the paper
-used).  The DEM section's title says whether the store holds every planned sample.
+used).  DEM size range: the depinning law over L >= 10, 14, 20 (``repro_dem_min_size.json``;
+a range with fewer than 4 sizes is named, not fitted), and the issue's goal (nu_FS within
+0.15, sigma_inf within 5 % of Table S1) with the Table S1 values our intervals hold.  A size
+with fewer than 2 samples done (a campaign still running) is left out of the DEM fits and named.  The DEM section's title says whether the store holds every planned sample.
 Damage extra: the effective damage at the peak load and the events per site, per group and
 size, and the skewness of the strength (the failure-route table).
 ``--only`` regenerates the named stores' sections of ``docs/data/repro_tables.md`` and keeps the
@@ -357,6 +360,93 @@ def mean_rows(fits: dict, fits_window: dict, s1: pd.DataFrame | None) -> list[li
     return rows
 
 
+def fittable(frame: pd.DataFrame, minimum: int = 2) -> tuple[pd.DataFrame, list[str]]:
+    """The samples of the sizes with at least ``minimum`` done in their group (a scatter needs
+    two), and a note per size left out (a campaign still running)."""
+    keep, notes = [], []
+    for (proto, size), g in frame.groupby(["protocol", "size"]):
+        if len(g) >= minimum:
+            keep.append(g)
+        else:
+            notes.append(f"{proto} L = {size:g} ({len(g)} done)")
+    return (pd.concat(keep) if keep else frame.iloc[:0]), notes
+
+
+#: smallest sizes of the size-range fits (corrections to scaling)
+MIN_SIZES = (10, 14, 20)
+
+
+def min_size_rows(store: Path, frame: pd.DataFrame, s1: pd.DataFrame | None,
+                  bootstrap: int) -> list[list]:
+    """The depinning law of each protocol fitted over L >= L_min for each L_min of
+    :data:`MIN_SIZES` (specimen MLE, bootstrap intervals); writes repro_dem_min_size.json."""
+    with Store.open(store) as st:
+        groups = st.groups()
+    doc, rows, fits, unfitted = {}, [], {}, []
+    for lmin in MIN_SIZES:
+        sub = frame[frame["size"] >= lmin]
+        nsizes = int(sub.groupby("protocol")["size"].nunique().min()) if len(sub) else 0
+        if nsizes < 4:  # the law's four parameters need four sizes
+            unfitted.append([f"L >= {lmin}", f"{nsizes} sizes with 2 or more samples: not "
+                             f"fitted (the law's 4 parameters need 4)"] + [""] * (len(PARAMS) + 2))
+            continue
+        fits[lmin] = fit_frame(sub, groups, f"{store} (L >= {lmin})", "depinning", "mle",
+                               bootstrap, 0)
+        doc[str(lmin)] = fits_json(fits[lmin], include_bootstrap=False)
+    (DATA / "repro_dem_min_size.json").write_text(json.dumps(doc, indent=1, default=float))
+    labels = next(iter(fits.values())).keys() if fits else []
+    for label in labels:
+        proto = group_value(label, "protocol")
+        for lmin, f in fits.items():
+            rep = f[label][0]
+            dep = rep.laws.get("depinning")
+            sizes = rep.data.sizes
+            rows.append([proto, f"{sizes.min():g}-{sizes.max():g}", f"{len(rep.data.n)}",
+                         f"{int(rep.data.n.sum())}"]
+                        + [format_param(dep, q, "markdown") if dep else "—" for q in PARAMS])
+        if s1 is not None and proto in s1.index:
+            rows.append([f"Table S1 {proto}", "10-212", "", ""]
+                        + [f"{s1.loc[proto, S1_COLUMNS[q]]:g}" for q in PARAMS])
+    return rows + unfitted
+
+
+#: the issue's goal: nu_FS within this of Table S1's, sigma_inf within this fraction
+GOAL_NU, GOAL_SIGMA = 0.15, 0.05
+
+
+def verdict_rows(fits: dict, s1: pd.DataFrame | None) -> list[list]:
+    """Per protocol: our nu_FS and sigma_inf against the goal (Table S1 +- 0.15, +- 5 %), and
+    which Table S1 values our 95 % intervals hold."""
+    rows = []
+    if s1 is None:
+        return rows
+    for label, (rep, _) in fits.items():
+        proto = group_value(label, "protocol")
+        dep = rep.laws.get("depinning")
+        if dep is None or proto not in s1.index:
+            continue
+        r = s1.loc[proto]
+        nu, sig = dep.estimates["nu"], dep.estimates["sigma_inf"]
+        held, missed = [], []
+        for q in PARAMS:
+            ref = float(r[S1_COLUMNS[q]])
+            lo, hi = _interval(dep, q)
+            (held if lo <= ref <= hi else missed).append(q)
+        dnu, dsig = nu - r.nu_FS, sig / r.sigma_inf_over_sigma3 - 1
+        rows.append([proto, f"{nu:.3g} − {r.nu_FS:g} = {dnu:+.2f}",
+                     "yes" if abs(dnu) <= GOAL_NU else "no",
+                     f"{sig:.3g} / {r.sigma_inf_over_sigma3:g} − 1 = {dsig:+.1%}",
+                     "yes" if abs(dsig) <= GOAL_SIGMA else "no",
+                     ", ".join(held) or "none", ", ".join(missed) or "none"])
+    return rows
+
+
+def _interval(law, name: str) -> tuple[float, float]:
+    """The 95 % interval of a parameter or derived length of a fitted law (NaN if none)."""
+    lo, hi = law.ci95.get(name, [None, None])
+    return (np.nan if lo is None else float(lo)), (np.nan if hi is None else float(hi))
+
+
 def family_rows(frame: pd.DataFrame, size: int = 20, inertial: float = 5e-5) -> list[list]:
     """The campaign's samples at L = ``size`` against the validation study's (other seeds,
     ``docs/data/dem_biaxial.csv``, docs/VALIDATION.md item 4), per protocol: strength, Phi,
@@ -541,6 +631,11 @@ def main(argv=None):
                                  "weaker half: D_bar at peak / events per site",
                                  "strongest tenth: D_bar at peak / events per site"],
                                 damage_route_rows(frame)) + "\n")
+        if name == "dem":
+            subset, left_out = fittable(frame)
+            if left_out:
+                out.append("Left out of the fits (fewer than 2 samples done so far): "
+                           + ", ".join(left_out) + ".\n")
         try:
             fits = fit_store(name, a.bootstrap, subset)
         except InputError as exc:   # e.g. a size with one sample so far
@@ -552,7 +647,7 @@ def main(argv=None):
                             comparison_rows(fits)) + "\n")
         if name == "dem":
             try:
-                early = dem_window_fits(store, frame, a.window, a.bootstrap)
+                early = dem_window_fits(store, subset, a.window, a.bootstrap)
             except InputError as exc:
                 out.append(f"strength-reading check not done: {exc}\n")
                 continue
@@ -567,7 +662,19 @@ def main(argv=None):
                        "was fitted)\n")
             nboot = a.bootstrap if a.method_bootstrap is None else a.method_bootstrap
             out.append(md_table(["protocol", "method", "L", "nu_FS", "A", "B", "L_A", "L_B",
-                                 "sigma_inf"], method_rows(store, frame, s1, nboot)) + "\n")
+                                 "sigma_inf"], method_rows(store, subset, s1, nboot)) + "\n")
+            out.append("### DEM: the fits over L >= 14 and L >= 20 (do the parameters drift "
+                       "with the smallest size?)\n")
+            out.append(md_table(["protocol", "L", "sizes", "samples", "nu_FS", "A", "B", "L_A",
+                                 "L_B", "sigma_inf"],
+                                min_size_rows(store, subset, s1, a.bootstrap)) + "\n")
+            out.append(f"### DEM: the goal (nu_FS within ±{GOAL_NU} and sigma_inf within "
+                       f"{GOAL_SIGMA:.0%} of Table S1) and which Table S1 values our 95 % "
+                       f"intervals hold (all sizes)\n")
+            out.append(md_table(["protocol", "nu_FS: ours − Table S1", "within ±0.15",
+                                 "sigma_inf: ours / Table S1 − 1", "within 5 %",
+                                 "Table S1 inside our interval", "outside"],
+                                verdict_rows(fits, s1)) + "\n")
         elif name in LATTICE:
             lattice[name] = fits
     if set(LATTICE) <= set(lattice):
