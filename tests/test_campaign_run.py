@@ -128,22 +128,73 @@ def test_a_run_records_how_many_samples_it_planned(tmp_path):
     assert [r["planned"] for r in runs] == [10, 3 * 5 + 5]  # then m = 2 everywhere, m = 4 at 16
 
 
-def test_status_time_left_counts_what_the_run_planned():
+def test_status_rate_counts_what_the_run_planned():
     from datetime import datetime, timedelta, timezone
 
     from sizeeffect.campaign.cli import _rate_text
 
     class Done:
+        def __init__(self, n):
+            self.n = n
+
         def done_since(self, started):
-            return 10, None
+            return self.n, None
 
     start = datetime(2026, 12, 17, 4, 0, tzinfo=timezone.utc)
-    now = start + timedelta(seconds=100)  # 10 samples in 100 s: 0.1 per second
-    text = _rate_text(Done(), start.isoformat(), planned=30, pending=1000, now=now)
-    assert text == ": 10 of 30 samples in this run, 6/min, about 3.3 min left"  # 20 at 0.1/s
-    assert _rate_text(Done(), start.isoformat(), None, 1000, now=now).endswith(
-        "about 166.7 min left")  # 990 at 0.1/s = 9900 s
-    assert _rate_text(Done(), start.isoformat(), 12, 1000, now=now).endswith("about 20 s left")
+    now = start + timedelta(seconds=100)  # 10 samples in 100 s: 6 per minute
+    assert _rate_text(Done(10), start.isoformat(), 30, now=now) == \
+        ": 10 of 30 samples in this run, 6/min"
+    assert _rate_text(Done(10), start.isoformat(), None, now=now) == ": 10 samples in this run, 6/min"
+    assert _rate_text(Done(0), start.isoformat(), 30, now=now) == \
+        ": 0 of 30 samples done in this run so far"
+
+
+def test_time_left_charges_each_size_its_own_cost():
+    """Samples cost 0.1 L^2 s (plus nothing): timed sizes 10, 20 give p = 2 exactly, the
+    pending L = 40 samples are charged 160 s each, L = 14 (between) 19.6 s, and the wall time
+    on 2 workers is half the sample time but never below the costliest sample."""
+    import pandas as pd
+    import pytest
+
+    from sizeeffect.campaign.eta import CostModel, estimate, workers_of
+
+    sizes = [10] * 4 + [20] * 2
+    samples = pd.DataFrame({"params_hash": "g", "size": sizes,
+                            "wall_s": [0.1 * L * L * f for L, f in zip(sizes, [0.9, 1.1, 1, 1, 0.8, 1.2])]})
+    model = CostModel.from_samples(samples["size"], samples["wall_s"])
+    assert model.exponent == pytest.approx(2.0, rel=1e-12)
+    assert model.seconds(40) == pytest.approx(160.0, rel=1e-12)
+    assert model.seconds(14) == pytest.approx(19.6, rel=1e-12)
+    assert model.seconds(5) == pytest.approx(2.5, rel=1e-12)
+    counts = pd.DataFrame({"group": ["g", "g", "g", "h"], "size": [10, 14, 40, 40],
+                           "pending": [0, 10, 3, 1]})
+    est = estimate(samples, counts)  # group h has no timed sample: it borrows g's (pooled)
+    assert est.pending == 14
+    assert est.sample_seconds == pytest.approx(10 * 19.6 + 4 * 160.0, rel=1e-12)
+    assert est.wall_seconds(2) == pytest.approx(est.sample_seconds / 2, rel=1e-12)
+    assert est.wall_seconds(100) == pytest.approx(160.0, rel=1e-12)  # one L = 40 sample
+    assert est.text(2).startswith("14 pending ≈ 13.9 min of sample time, about 7.0 min on 2 workers")
+    assert "p = 2" in est.text(2)
+    assert workers_of("local:2") == 2 and workers_of("dask:tcp://h:8786") is None
+    one = estimate(samples[samples["size"] == 10], counts)  # one timed size: p = 2 assumed
+    assert one.sample_seconds == pytest.approx(10 * 19.6 + 4 * 160.0, rel=1e-12)
+    assert "assumed" in one.text(None) and "workers" not in one.text(None)
+    assert estimate(samples.iloc[:0], counts).text(2) == "14 pending, no timed sample yet: no estimate"
+
+
+def test_status_prints_the_time_left_of_a_stopped_store(tmp_path):
+    import subprocess
+    import sys
+
+    run(config(sizes=[4, 8], samples=3), tmp_path / "st")
+    cfg = config(sizes=[4, 8, 16], samples=3)
+    from sizeeffect.campaign.store import Store
+    with Store.for_run(tmp_path / "st", cfg):
+        pass  # the plan grows to L = 16, nothing of it run
+    out = subprocess.run([sys.executable, "-m", "sizeeffect.cli", "campaign", "status",
+                          str(tmp_path / "st")], check=True, capture_output=True, text=True).stdout
+    line = next(x for x in out.splitlines() if x.startswith("time left: "))
+    assert line.startswith("time left: 3 pending ≈ ") and "L^p" in line
 
 
 def test_store_from_before_the_planned_column_is_read_and_upgraded(tmp_path):

@@ -99,12 +99,14 @@ def run(campaign_file, store_dir, workers, scheduler, progress, only):
               help="How many of the last errors to print.")
 def status(store_dir, n_errors):
     """Per-size counts (done, failed, pending) and the last errors; works during a run."""
+    from .eta import estimate, workers_of
     from .store import Store, run_is_alive
 
     store = Store.open(store_dir)
     groups = store.groups()
     counts = store.counts()
     runs = store.runs()
+    workers = None  # of a running local run; otherwise the time left is given as sample time
     click.echo(f"store {store_dir}: {len(groups)} group(s), model {_models(groups)}")
     if runs:
         last = runs[-1]
@@ -112,14 +114,16 @@ def status(store_dir, n_errors):
             state = f"last run {last['outcome']} at {last['finished']}"
         elif run_is_alive(last):
             state = f"running now (pid {last['pid']}, {last['executor']}, since {last['started']})"
-            state += _rate_text(store, last["started"], last["planned"],
-                                int(counts.pending.sum()))
+            state += _rate_text(store, last["started"], last["planned"])
+            workers = workers_of(last["executor"])
         elif last["host"] != socket.gethostname():
             state = (f"a run started {last['started']} on host {last['host']} (pid {last['pid']}) "
                      f"has not finished: running there, or stopped abruptly")
         else:
             state = f"last run stopped abruptly (started {last['started']}); run again to resume"
         click.echo(state)
+    if int(counts.pending.sum()):
+        click.echo("time left: " + estimate(store.samples(), counts).text(workers))
     for grp, info in groups.items():
         click.echo(f"group {grp}: {_params_text(info['params'])}")
         sub = counts[counts.group == grp]
@@ -234,22 +238,20 @@ def report(store_dir, out, bootstrap, seed, n_curves):
     click.echo(f"{out}: report written", err=True)
 
 
-def _rate_text(store, started: str, planned: int | None, pending: int, now=None) -> str:
-    """Samples done by the running run, its rate and the time left for what it planned
-    (all pending samples for runs recorded before stores kept ``planned``); ``now`` (an
-    aware datetime) defaults to the clock."""
+def _rate_text(store, started: str, planned: int | None, now=None) -> str:
+    """Samples done by the running run (of what it planned, for stores that keep ``planned``)
+    and its rate; ``now`` (an aware datetime) defaults to the clock.  The time left is not
+    read from this rate (samples of different sizes cost very different times): see
+    :mod:`.eta`."""
     from datetime import datetime, timezone
 
     n, _ = store.done_since(started)
     now = datetime.now(timezone.utc) if now is None else now
     elapsed = (now - datetime.fromisoformat(started)).total_seconds()
-    if n == 0 or elapsed <= 0:
-        return ""
-    rate = n / elapsed
-    left = (max(planned - n, 0) if planned is not None else pending) / rate
-    left_text = f"{left:.0f} s" if left < 120 else f"{left / 60:.1f} min"
     of = f" of {planned}" if planned is not None else ""
-    return f": {n}{of} samples in this run, {rate * 60:.3g}/min, about {left_text} left"
+    if n == 0 or elapsed <= 0:
+        return f": 0{of} samples done in this run so far"
+    return f": {n}{of} samples in this run, {n / elapsed * 60:.3g}/min"
 
 
 def _models(groups: dict) -> str:

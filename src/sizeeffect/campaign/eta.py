@@ -1,0 +1,146 @@
+"""How long a store's pending samples will take, from what its done samples cost.
+
+A sample's cost grows steeply with its size (a DEM sample at L = 113 costs ~8x one at
+L = 40), so the rate of samples per minute of a run says little about the time left.  Here each
+pending sample is charged the mean wall time of the done samples of its group and size; a size
+with none done yet is charged by :class:`CostModel` (a power law through the nearest timed
+sizes: through the two largest for larger sizes, where a fit over all sizes would be flattened
+by the fixed start-up cost of the small ones; ``p = 2``, cost in proportion to the number of
+sites, when a group has one timed size).  A group with no timed sample borrows the pooled
+timings of the store's other groups.  Wall times are those the workers measured, so they carry
+the load of the machine at the time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+#: the exponent of the cost against L when only one size is timed (cost ~ number of sites)
+DEFAULT_EXPONENT = 2.0
+
+
+@dataclass(frozen=True)
+class CostModel:
+    """Wall seconds of one sample of a group against its size L: the mean of the done samples
+    at a timed size, log-log interpolation between timed sizes, and beyond the largest
+    (smallest) timed size the power law through the two largest (smallest) ones."""
+
+    timed: dict[int, float]     # size -> mean wall seconds of its done samples
+
+    @property
+    def exponent(self) -> float:
+        """p of the extrapolation to larger sizes (2 when one size is timed)."""
+        return self._slope(sorted(self.timed)[-2:])
+
+    @property
+    def fitted(self) -> bool:
+        return len(self.timed) >= 2
+
+    def _slope(self, pair) -> float:
+        if len(pair) < 2:
+            return DEFAULT_EXPONENT
+        a, b = pair
+        return math.log(self.timed[b] / self.timed[a]) / math.log(b / a)
+
+    def seconds(self, size: int) -> float:
+        sizes = sorted(self.timed)
+        if size in self.timed:
+            return self.timed[size]
+        if size > sizes[-1]:
+            pair, ref = sizes[-2:], sizes[-1]
+        elif size < sizes[0]:
+            pair, ref = sizes[:2], sizes[0]
+        else:
+            k = int(np.searchsorted(sizes, size))
+            pair, ref = sizes[k - 1:k + 1], sizes[k - 1]
+        return self.timed[ref] * (size / ref) ** self._slope(pair)
+
+    @classmethod
+    def from_samples(cls, sizes, wall_s) -> "CostModel | None":
+        """The model of one group's done samples (their sizes and wall seconds); None if none
+        has a wall time."""
+        df = pd.DataFrame({"size": np.asarray(sizes, int), "wall": np.asarray(wall_s, float)})
+        df = df[np.isfinite(df.wall) & (df.wall > 0)]
+        if df.empty:
+            return None
+        return cls({int(k): float(v) for k, v in df.groupby("size").wall.mean().items()})
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The pending samples' cost: ``sample_seconds`` summed over them, ``longest`` the
+    costliest one, ``exponents`` the fitted p of the groups (empty: p = 2 assumed)."""
+
+    pending: int
+    sample_seconds: float
+    longest: float
+    exponents: tuple[float, ...]
+    timed: bool
+
+    def wall_seconds(self, workers: int) -> float:
+        """Time left with ``workers`` samples running at once: the work shared evenly, but
+        never less than the costliest single sample."""
+        return max(self.sample_seconds / max(1, workers), self.longest)
+
+    def text(self, workers: int | None) -> str:
+        """One line: the sample time left, the wall time on ``workers`` (if known) and how
+        the untimed sizes were charged."""
+        if self.pending == 0:
+            return "nothing pending"
+        if not self.timed:
+            return f"{self.pending} pending, no timed sample yet: no estimate"
+        line = f"{self.pending} pending ≈ {_duration(self.sample_seconds)} of sample time"
+        if workers:
+            line += f", about {_duration(self.wall_seconds(workers))} on {workers} workers"
+        p = ", ".join(f"{e:.2g}" for e in self.exponents) or f"{DEFAULT_EXPONENT:g} (assumed)"
+        return (f"{line} (from the done samples' wall times; sizes not yet timed scaled as "
+                f"L^p, p = {p})")
+
+
+def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
+    """The cost of the pending samples of ``counts`` (:meth:`Store.counts`) from the done
+    ``samples`` (:meth:`Store.samples`: params_hash, size, wall_s)."""
+    models = {}
+    for grp, g in samples.groupby("params_hash"):
+        model = CostModel.from_samples(g["size"], g["wall_s"])
+        if model is not None:
+            models[grp] = model
+    pooled = CostModel.from_samples(samples["size"], samples["wall_s"]) if len(samples) else None
+    total = longest = 0.0
+    pending = 0
+    used = {}
+    for row in counts.itertuples():
+        if row.pending <= 0:
+            continue
+        pending += int(row.pending)
+        model = models.get(row.group, pooled)
+        if model is None:
+            continue
+        used[row.group] = model
+        cost = model.seconds(int(row.size))
+        total += row.pending * cost
+        longest = max(longest, cost)
+    exponents = tuple(sorted({round(m.exponent, 2) for m in used.values() if m.fitted}))
+    return Estimate(pending, total, longest, exponents, bool(used) or pending == 0)
+
+
+def workers_of(executor: str | None) -> int | None:
+    """The worker count of an executor name ``local:N``; None for a cluster (unknown here)."""
+    if executor and executor.startswith("local:"):
+        try:
+            return int(executor.split(":", 1)[1])
+        except ValueError:
+            return None
+    return None
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 2 * 3600:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
