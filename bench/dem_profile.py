@@ -87,14 +87,15 @@ def main(argv=None):
     sums = np.zeros(5)
     s_copy = g.s.copy()
 
+    fl = integrate.flat_views(g, pairs)
+    fl_copy = fl._replace(s=s_copy.reshape(-1))
+
     def pair_kernel():
-        integrate._forces(g, pairs, cell, num, num.dt, csum)
+        integrate._forces(g, fl, pairs, cell, num, num.dt, csum)
 
     def gather_drift():
-        integrate._gather(g.v, g.omega, g.packed, g.omega_half, g.force, g.torque, g.mass,
-                          g.inv_mass, g.inv_inertia, g.radius, 0.0, pairs.f, pairs.ft,
-                          pairs.row_start, pairs.j_start, pairs.j_pair, sums, True, s_copy,
-                          cell.lengths[0], cell.lengths[1], 0.0, pairs.ref_s, True)
+        integrate._gather(g, fl_copy, pairs, 0.0, True, cell.lengths[0], cell.lengths[1], 0.0,
+                          sums, True)
 
     rate = np.zeros(2)
     lengths = cell.lengths.copy()

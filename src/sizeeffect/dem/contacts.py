@@ -98,30 +98,44 @@ def pair_sqrt_mass(mass, pair_i, pair_j):
     return out
 
 
+#: unsigned index constants: the kernels index flat arrays with unsigned integers, so that
+#: numba emits no negative-index wraparound and the row strides are constants (the same
+#: floating-point operations in the same order as with 2-D signed indexing, so the same bits,
+#: at ~60 % of the integer instructions; docs/PERFORMANCE.md, issue 14 "index arithmetic")
+U = nb.uint64
+U1 = np.uint64(1)
+U2 = np.uint64(2)
+U8 = np.uint64(8)
+
+
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm, spring,
                 pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring,
                 chunk_max, chunk_sum):
-    """Pairs of chunk ``c`` (see :func:`pair_forces`)."""
+    """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat)."""
     npair = pair_i.shape[0]
     omax = 0.0
     cxx = 0.0
     cxy = 0.0
     cyx = 0.0
     cyy = 0.0
-    for p in range(c * PAIR_CHUNK, min(npair, (c + 1) * PAIR_CHUNK)):
-        i = pair_i[p]
-        j = pair_j[p]
-        lx = h00 * (pk[j, 0] - pk[i, 0] + pair_shift[p, 0])
-        ly = h11 * (pk[j, 1] - pk[i, 1] + pair_shift[p, 1])
-        rsum = pk[i, 6] + pk[j, 6]
+    p = U(c * PAIR_CHUNK)
+    end = U(min(npair, (c + 1) * PAIR_CHUNK))
+    while p < end:
+        i8 = U(pair_i[p]) * U8
+        j8 = U(pair_j[p]) * U8
+        p2 = p * U2
+        lx = h00 * (pk[j8] - pk[i8] + pair_shift[p2])
+        ly = h11 * (pk[j8 + U1] - pk[i8 + U1] + pair_shift[p2 + U1])
+        rsum = pk[i8 + U(PK_R)] + pk[j8 + U(PK_R)]
         r2 = lx * lx + ly * ly
         if r2 > rsum * rsum:
             spring[p] = 0.0
-            pair_f[p, 0] = 0.0
-            pair_f[p, 1] = 0.0
+            pair_f[p2] = 0.0
+            pair_f[p2 + U1] = 0.0
             pair_fn[p] = 0.0
             pair_ft[p] = 0.0
+            p += U1
             continue
         r = math.sqrt(r2)
         inv_r = 1.0 / r
@@ -133,13 +147,15 @@ def _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_
         # relative velocity of j's contact point with respect to i's (affine part included)
         ax = rate0 * lx
         ay = rate1 * ly
-        ddelta = -((pk[j, 4] - pk[i, 4] + ax) * nx + (pk[j, 5] - pk[i, 5] + ay) * ny)
+        ddelta = -((pk[j8 + U(PK_VPX)] - pk[i8 + U(PK_VPX)] + ax) * nx
+                   + (pk[j8 + U(PK_VPY)] - pk[i8 + U(PK_VPY)] + ay) * ny)
         fn = kn * delta + two_zeta_sqrt_kn * pair_sqm[p] * ddelta
         if fn < 0.0:
             fn = 0.0
         # t = (-ny, nx)
-        vt = (-(pk[j, 2] - pk[i, 2] + ax) * ny + (pk[j, 3] - pk[i, 3] + ay) * nx
-              - (pk[i, 7] + pk[j, 7]))
+        vt = (-(pk[j8 + U(PK_VHX)] - pk[i8 + U(PK_VHX)] + ax) * ny
+              + (pk[j8 + U(PK_VHY)] - pk[i8 + U(PK_VHY)] + ay) * nx
+              - (pk[i8 + U(PK_RWH)] + pk[j8 + U(PK_RWH)]))
         u = spring[p] + vt * dt_spring
         ft = -kt * u
         lim = mu * fn
@@ -154,12 +170,13 @@ def _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_
         pair_ft[p] = ft
         fx = fn * nx - ft * ny
         fy = fn * ny + ft * nx
-        pair_f[p, 0] = fx
-        pair_f[p, 1] = fy
+        pair_f[p2] = fx
+        pair_f[p2 + U1] = fy
         cxx += fx * lx
         cxy += fx * ly
         cyx += fy * lx
         cyy += fy * ly
+        p += U1
     chunk_max[c] = omax
     chunk_sum[c, 0] = cxx
     chunk_sum[c, 1] = cxy
@@ -167,7 +184,7 @@ def _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_
     chunk_sum[c, 3] = cyy
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@nb.njit(parallel=True, cache=True, fastmath=False, error_model="numpy")
 def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
                           pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
                           inv_kt, mu, dt_spring, chunk_max, chunk_sum):
@@ -177,20 +194,12 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
                     dt_spring, chunk_max, chunk_sum)
 
 
-@nb.njit(cache=True, fastmath=False)
-def pair_forces(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
-                spring, pair_f, pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum,
-                serial=False):
-    """Evaluate every pair of the neighbour list (in place); return the largest overlap.
-
-    pk: packed grains (:func:`pack_particles`): half-step velocities drive the spring
-    increment, predicted full-step velocities the damping; pair_sqm: sqrt(m_ij) per pair;
-    dt_spring: time over which the springs advance (0 for a first evaluation).  Pairs out of
-    contact get zero force and their spring reset.  contact_sum[0:4] <- sum of f (x) l
-    (xx, xy, yx, yy), f the force on j, l the branch vector i -> j (compression positive),
-    summed over fixed chunks in a fixed order.  ``serial``: run the chunks in this thread
-    (the same bits; no parallel launch, which costs ~30 % of a step below ~2000 grains).
-    """
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
+def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+                     spring, pair_f, pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum,
+                     serial):
+    """:func:`pair_forces` on flat (C-order raveled) ``pk`` (8N), ``pair_shift`` and
+    ``pair_f`` (2P): what the compiled step loop calls, with views made once per run."""
     npair = pair_i.shape[0]
     nchunk = (npair + PAIR_CHUNK - 1) // PAIR_CHUNK
     chunk_max = np.zeros(max(nchunk, 1))
@@ -212,3 +221,24 @@ def pair_forces(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm
         for k in range(4):
             contact_sum[k] += chunk_sum[c, k]
     return chunk_max.max()
+
+
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
+def pair_forces(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+                spring, pair_f, pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum,
+                serial=False):
+    """Evaluate every pair of the neighbour list (in place); return the largest overlap.
+
+    pk: packed grains (N, 8) (:func:`pack_particles`): half-step velocities drive the spring
+    increment, predicted full-step velocities the damping; pair_shift (P, 2); pair_sqm:
+    sqrt(m_ij) per pair; pair_f (P, 2); dt_spring: time over which the springs advance (0 for
+    a first evaluation).  Pairs out of contact get zero force and their spring reset.
+    contact_sum[0:4] <- sum of f (x) l (xx, xy, yx, yy), f the force on j, l the branch
+    vector i -> j (compression positive), summed over fixed chunks in a fixed order.
+    ``serial``: run the chunks in this thread (the same bits; no parallel launch, which costs
+    ~30 % of a step below ~2000 grains).  Coincident grains (|l| = 0) give non-finite forces
+    (the engine reports a blow-up), not an exception.  All arrays C-contiguous.
+    """
+    return pair_forces_flat(pk.reshape(-1), h00, h11, rate0, rate1, pair_i, pair_j,
+                            pair_shift.reshape(-1), pair_sqm, spring, pair_f.reshape(-1),
+                            pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum, serial)

@@ -27,7 +27,8 @@ import numpy as np
 
 from ..errors import InputError
 from .cell import STRESS, CellControl
-from .contacts import ContactLaw, pair_forces, pair_sqrt_mass
+from .contacts import (PK_R, PK_RWH, PK_SX, PK_SY, PK_VHX, PK_VHY, PK_VPX, PK_VPY, U, U1, U2,
+                       U8, ContactLaw, pair_forces_flat, pair_sqrt_mass)
 from .neighbors import build_csr, build_pairs, transfer_springs
 from .particles import DemState
 
@@ -69,6 +70,10 @@ Control = namedtuple("Control", ["kind", "value", "mass", "max_rate"])
 #: and ``serial`` (one thread: the chunks run without a parallel launch, the same bits)
 Numerics = namedtuple("Numerics", ["kn", "kt", "zeta", "mu", "dt", "skin", "overlap_limit",
                                    "serial"])
+#: flat (raveled, C order) views of the 2-D arrays the kernels index: grains' s, v, force,
+#: packed (8 a grain) and the pairs' ref_s, shift, f (2 a row); made once per run and after
+#: each rebuild (:func:`flat_views`), so each kernel indexes with constant strides
+Flat = namedtuple("Flat", ["s", "v", "force", "packed", "ref_s", "shift", "f"])
 
 
 class BlowUpError(InputError):
@@ -96,45 +101,51 @@ class RunStats:
 @nb.njit(cache=True, inline="always")
 def _drift_one(i, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh, h00, h11,
                half, dt, ref_s):
-    """Half kick and drift of grain i; returns |h (s - s_ref)|^2."""
+    """Half kick and drift of grain i (unsigned; s, v, force, pk, ref_s flat, see
+    :data:`Flat`); returns |h (s - s_ref)|^2."""
+    i2 = i * U2
+    i8 = i * U8
     im = inv_mass[i]
-    ax = force[i, 0] * im
-    ay = force[i, 1] * im
-    hx = v[i, 0] + half * ax
-    hy = v[i, 1] + half * ay
+    ax = force[i2] * im
+    ay = force[i2 + U1] * im
+    hx = v[i2] + half * ax
+    hy = v[i2 + U1] + half * ay
     hw = w[i] + half * torque[i] * inv_inertia[i]
     wh[i] = hw
-    sx = s[i, 0] + dt * hx / h00
-    sy = s[i, 1] + dt * hy / h11
-    s[i, 0] = sx
-    s[i, 1] = sy
-    pk[i, 0] = sx
-    pk[i, 1] = sy
-    pk[i, 2] = hx
-    pk[i, 3] = hy
-    pk[i, 4] = hx + half * ax
-    pk[i, 5] = hy + half * ay
-    pk[i, 6] = radius[i]
-    pk[i, 7] = radius[i] * hw
-    dx = h00 * (sx - ref_s[i, 0])
-    dy = h11 * (sy - ref_s[i, 1])
+    sx = s[i2] + dt * hx / h00
+    sy = s[i2 + U1] + dt * hy / h11
+    s[i2] = sx
+    s[i2 + U1] = sy
+    pk[i8 + U(PK_SX)] = sx
+    pk[i8 + U(PK_SY)] = sy
+    pk[i8 + U(PK_VHX)] = hx
+    pk[i8 + U(PK_VHY)] = hy
+    pk[i8 + U(PK_VPX)] = hx + half * ax
+    pk[i8 + U(PK_VPY)] = hy + half * ay
+    pk[i8 + U(PK_R)] = radius[i]
+    pk[i8 + U(PK_RWH)] = radius[i] * hw
+    dx = h00 * (sx - ref_s[i2])
+    dy = h11 * (sy - ref_s[i2 + U1])
     return dx * dx + dy * dy
 
 
 @nb.njit(cache=True, inline="always")
 def _drift_chunk(c, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh, h00, h11,
                  half, dt, ref_s):
-    n = s.shape[0]
+    n = w.shape[0]
     m2 = 0.0
-    for i in range(c * PARTICLE_CHUNK, min(n, (c + 1) * PARTICLE_CHUNK)):
+    i = U(c * PARTICLE_CHUNK)
+    end = U(min(n, (c + 1) * PARTICLE_CHUNK))
+    while i < end:
         d2 = _drift_one(i, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh,
                         h00, h11, half, dt, ref_s)
         if d2 > m2:
             m2 = d2
+        i += U1
     return m2
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def _drift_parallel(nchunk, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh, h00,
                     h11, half, dt, ref_s, cmax):
     for c in nb.prange(nchunk):
@@ -142,38 +153,40 @@ def _drift_parallel(nchunk, s, v, w, force, torque, inv_mass, inv_inertia, radiu
                                h00, h11, half, dt, ref_s)
 
 
-@nb.njit(cache=True)
-def _drift(s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh, h00, h11, dt,
-           ref_s, serial):
-    """Half kick and drift of every grain; fills the packed array ``pk`` (half-step and
-    predicted full-step velocities, see :func:`.contacts.pack_particles`) and ``wh``
-    (half-step omega).  Returns max |h (s - s_ref)|^2.  ``serial``: no parallel launch."""
-    n = s.shape[0]
+@nb.njit(cache=True, error_model="numpy")
+def _drift(g, fl, h00, h11, dt, serial):
+    """Half kick and drift of every grain; fills the packed array (half-step and predicted
+    full-step velocities, see :func:`.contacts.pack_particles`) and ``omega_half``.
+    Returns max |h (s - s_ref)|^2.  ``fl``: the flat views (:data:`Flat`); ``serial``: no
+    parallel launch."""
+    n = g.omega.shape[0]
     nchunk = (n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK
     cmax = np.zeros(max(nchunk, 1))
     half = 0.5 * dt
     if serial:
         for c in range(nchunk):
-            cmax[c] = _drift_chunk(c, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk,
-                                   wh, h00, h11, half, dt, ref_s)
+            cmax[c] = _drift_chunk(c, fl.s, fl.v, g.omega, fl.force, g.torque, g.inv_mass,
+                                   g.inv_inertia, g.radius, fl.packed, g.omega_half, h00, h11,
+                                   half, dt, fl.ref_s)
     else:
-        _drift_parallel(nchunk, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh,
-                        h00, h11, half, dt, ref_s, cmax)
+        _drift_parallel(nchunk, fl.s, fl.v, g.omega, fl.force, g.torque, g.inv_mass,
+                        g.inv_inertia, g.radius, fl.packed, g.omega_half, h00, h11, half, dt,
+                        fl.ref_s, cmax)
     return cmax.max()
 
 
 @nb.njit(cache=True)
 def _pack_static(s, v, w, radius, pk, wh):
-    """``pk`` for a first force evaluation: all velocities are the current ones."""
+    """``pk`` (N, 8) for a first force evaluation: all velocities are the current ones."""
     for i in range(s.shape[0]):
-        pk[i, 0] = s[i, 0]
-        pk[i, 1] = s[i, 1]
-        pk[i, 2] = v[i, 0]
-        pk[i, 3] = v[i, 1]
-        pk[i, 4] = v[i, 0]
-        pk[i, 5] = v[i, 1]
-        pk[i, 6] = radius[i]
-        pk[i, 7] = radius[i] * w[i]
+        pk[i, PK_SX] = s[i, 0]
+        pk[i, PK_SY] = s[i, 1]
+        pk[i, PK_VHX] = v[i, 0]
+        pk[i, PK_VHY] = v[i, 1]
+        pk[i, PK_VPX] = v[i, 0]
+        pk[i, PK_VPY] = v[i, 1]
+        pk[i, PK_R] = radius[i]
+        pk[i, PK_RWH] = radius[i] * w[i]
         wh[i] = w[i]
 
 
@@ -181,34 +194,44 @@ def _pack_static(s, v, w, radius, pk, wh):
 def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius, kick,
                   pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00, h11, dt,
                   half, ref_s):
-    n = v.shape[0]
+    """Grains of chunk ``c`` (see :func:`_gather`; v, pk, force, pair_f, s, ref_s flat)."""
+    n = w.shape[0]
     kxx = 0.0
     kxy = 0.0
     kyy = 0.0
     bad = 0.0
     m2 = 0.0
-    for i in range(c * PARTICLE_CHUNK, min(n, (c + 1) * PARTICLE_CHUNK)):
+    i = U(c * PARTICLE_CHUNK)
+    end = U(min(n, (c + 1) * PARTICLE_CHUNK))
+    while i < end:
         fx = 0.0
         fy = 0.0
         ft = 0.0
-        for e in range(nbr_start[i], nbr_start[i + 1]):
-            p = nbr_pair[e]
-            fx += pair_f[p, 0]
-            fy += pair_f[p, 1]
+        e = U(nbr_start[i])
+        e_end = U(nbr_start[i + U1])
+        while e < e_end:
+            p = U(nbr_pair[e])
+            fx += pair_f[p * U2]
+            fy += pair_f[p * U2 + U1]
             ft += pair_ft[p]
-        for p in range(row_start[i], row_start[i + 1]):
-            fx -= pair_f[p, 0]
-            fy -= pair_f[p, 1]
+            e += U1
+        p = U(row_start[i])
+        p_end = U(row_start[i + U1])
+        while p < p_end:
+            fx -= pair_f[p * U2]
+            fy -= pair_f[p * U2 + U1]
             ft += pair_ft[p]
+            p += U1
         tq = -radius[i] * ft
-        force[i, 0] = fx
-        force[i, 1] = fy
+        i2 = i * U2
+        force[i2] = fx
+        force[i2 + U1] = fy
         torque[i] = tq
         im = inv_mass[i]
-        vx = pk[i, 2] + kick * fx * im
-        vy = pk[i, 3] + kick * fy * im
-        v[i, 0] = vx
-        v[i, 1] = vy
+        vx = pk[i * U8 + U(PK_VHX)] + kick * fx * im
+        vy = pk[i * U8 + U(PK_VHY)] + kick * fy * im
+        v[i2] = vx
+        v[i2 + U1] = vy
         w[i] = wh[i] + kick * tq * inv_inertia[i]
         mi = mass[i]
         kxx += mi * vx * vx
@@ -221,6 +244,7 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
                             wh, h00, h11, half, dt, ref_s)
             if d2 > m2:
                 m2 = d2
+        i += U1
     acc[c, 0] = kxx
     acc[c, 1] = kxy
     acc[c, 2] = kyy
@@ -228,7 +252,7 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
     acc[c, 4] = m2
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius,
                      kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00,
                      h11, dt, half, ref_s):
@@ -238,31 +262,32 @@ def _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_in
                       h11, dt, half, ref_s)
 
 
-@nb.njit(cache=True)
-def _gather(v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius, kick, pair_f,
-            pair_ft, row_start, nbr_start, nbr_pair, sums, drift, s, h00, h11, dt, ref_s,
-            serial):
+@nb.njit(cache=True, error_model="numpy")
+def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
     """Per-particle force/torque sums, second half kick (``kick`` = dt/2), kinetic sums, and
     when ``drift`` the half kick and drift of the next step (cell h00, h11 of that step).
 
     Each grain sums its pairs in increasing partner order (pairs where it is j, then where it
     is i), so the result does not depend on when the list was built.
     sums[0:3] <- sum m v (x) v (xx, xy, yy); sums[3] <- 1 if a force or velocity is not
-    finite; sums[4] <- max |h (s - s_ref)|^2 after the drift.  ``serial``: no parallel launch.
+    finite; sums[4] <- max |h (s - s_ref)|^2 after the drift.  ``fl``: the flat views
+    (:data:`Flat`) of ``g`` and ``pairs``; ``serial``: no parallel launch.
     """
-    n = v.shape[0]
+    n = g.omega.shape[0]
     nchunk = (n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK
     acc = np.zeros((max(nchunk, 1), 5))
     half = 0.5 * dt
     if serial:
         for c in range(nchunk):
-            _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius,
-                          kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s,
-                          h00, h11, dt, half, ref_s)
+            _gather_chunk(c, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque, g.mass,
+                          g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
+                          pairs.row_start, pairs.j_start, pairs.j_pair, acc, drift, fl.s, h00,
+                          h11, dt, half, fl.ref_s)
     else:
-        _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia,
-                         radius, kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc,
-                         drift, s, h00, h11, dt, half, ref_s)
+        _gather_parallel(nchunk, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque,
+                         g.mass, g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
+                         pairs.row_start, pairs.j_start, pairs.j_pair, acc, drift, fl.s, h00,
+                         h11, dt, half, fl.ref_s, )
     for k in range(5):
         sums[k] = 0.0
     for c in range(acc.shape[0]):
@@ -272,6 +297,13 @@ def _gather(v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius, ki
             sums[3] = 1.0
         if acc[c, 4] > sums[4]:
             sums[4] = acc[c, 4]
+
+
+@nb.njit(cache=True)
+def flat_views(g, pairs):
+    """The :data:`Flat` views of the grains' and the pairs' 2-D arrays (C-contiguous)."""
+    return Flat(g.s.reshape(-1), g.v.reshape(-1), g.force.reshape(-1), g.packed.reshape(-1),
+                pairs.ref_s.reshape(-1), pairs.shift.reshape(-1), pairs.f.reshape(-1))
 
 
 @nb.njit(cache=True)
@@ -325,20 +357,12 @@ def _cell_update(hdiag, rate, stress_in, ctrl_kind, ctrl_value, ctrl_mass, ctrl_
 
 
 @nb.njit(cache=True)
-def _forces(g, pairs, cell, num, dt_spring, csum):
+def _forces(g, fl, pairs, cell, num, dt_spring, csum):
     """Pair forces of the current packed grains; returns the largest overlap."""
-    return pair_forces(g.packed, cell.lengths[0], cell.lengths[1], cell.rate[0], cell.rate[1],
-                       pairs.i, pairs.j, pairs.shift, pairs.sqrt_mass, pairs.spring, pairs.f,
-                       pairs.fn, pairs.ft, num.kn, num.kt, num.zeta, num.mu, dt_spring, csum,
-                       num.serial)
-
-
-@nb.njit(cache=True)
-def _gather_step(g, pairs, cell, kick, drift, num, sums):
-    _gather(g.v, g.omega, g.packed, g.omega_half, g.force, g.torque, g.mass, g.inv_mass,
-            g.inv_inertia, g.radius, kick, pairs.f, pairs.ft, pairs.row_start, pairs.j_start,
-            pairs.j_pair, sums, drift, g.s, cell.lengths[0], cell.lengths[1], num.dt,
-            pairs.ref_s, num.serial)
+    return pair_forces_flat(fl.packed, cell.lengths[0], cell.lengths[1], cell.rate[0],
+                            cell.rate[1], pairs.i, pairs.j, fl.shift, pairs.sqrt_mass,
+                            pairs.spring, fl.f, pairs.fn, pairs.ft, num.kn, num.kt, num.zeta,
+                            num.mu, dt_spring, csum, num.serial)
 
 
 @nb.njit(cache=True)
@@ -365,10 +389,11 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
     if rebuild_now:
         pairs = _rebuild(g, pairs, hdiag, skin)
         rebuilds += 1
+    fl = flat_views(g, pairs)
     if do_init:
         _pack_static(g.s, g.v, g.omega, g.radius, g.packed, g.omega_half)
-        omax = _forces(g, pairs, cell, num, 0.0, csum)
-        _gather_step(g, pairs, cell, 0.0, False, num, sums)
+        omax = _forces(g, fl, pairs, cell, num, 0.0, csum)
+        _gather(g, fl, pairs, 0.0, False, hdiag[0], hdiag[1], dt, sums, num.serial)
         _set_stress(cell.stress, csum, sums, hdiag[0] * hdiag[1])
         cell.stress_prev[:, :] = cell.stress
         if sums[3] > 0:
@@ -379,9 +404,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
                             ctrl.max_rate, dt, cut):
             status = 3
         else:
-            d2 = _drift(g.s, g.v, g.omega, g.force, g.torque, g.inv_mass, g.inv_inertia,
-                        g.radius, g.packed, g.omega_half, hdiag[0], hdiag[1], dt, pairs.ref_s,
-                        num.serial)
+            d2 = _drift(g, fl, hdiag[0], hdiag[1], dt, num.serial)
     pk = g.packed
     for step in range(nsteps):
         if status != 0:
@@ -394,14 +417,15 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
         eps = max(abs(hdiag[0] / ref_h[0] - 1.0), abs(hdiag[1] / ref_h[1] - 1.0))
         if 2.0 * math.sqrt(d2) + eps * cut > skin:
             pairs = _rebuild(g, pairs, hdiag, skin)
+            fl = flat_views(g, pairs)
             for i in range(n):                 # positions were wrapped
-                pk[i, 0] = g.s[i, 0]
-                pk[i, 1] = g.s[i, 1]
+                pk[i, PK_SX] = g.s[i, 0]
+                pk[i, PK_SY] = g.s[i, 1]
             rebuilds += 1
         # pair forces
         hx = hdiag[0]
         hy = hdiag[1]
-        omax = _forces(g, pairs, cell, num, dt, csum)
+        omax = _forces(g, fl, pairs, cell, num, dt, csum)
         # cell of the next step (from the stress of this step's start), then gather + drift
         more = step + 1 < nsteps
         if more:
@@ -410,7 +434,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
                 status = 3
                 more = False
         cell.stress_prev[:, :] = cell.stress
-        _gather_step(g, pairs, cell, 0.5 * dt, more, num, sums)
+        _gather(g, fl, pairs, 0.5 * dt, more, hdiag[0], hdiag[1], dt, sums, num.serial)
         d2 = sums[4]
         _set_stress(cell.stress, csum, sums, hx * hy)
         done += 1
