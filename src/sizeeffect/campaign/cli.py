@@ -36,7 +36,11 @@ def campaign():
 @click.option("--only", "only", multiple=True, metavar="KEY=VALUE",
               help="Run only the groups with this [sweep] value (repeatable), e.g. "
                    "--only friction_angle=30; a later run without it does the rest.")
-def run(campaign_file, store_dir, workers, scheduler, progress, only):
+@click.option("--gpu", is_flag=True,
+              help="Run on this machine's NVIDIA GPU (model dem, numba-cuda): the pending "
+                   "samples of a size are prepared on the CPU, then their biaxial tests run "
+                   "together on the GPU.")
+def run(campaign_file, store_dir, workers, scheduler, progress, only, gpu):
     """Run the missing samples of CAMPAIGN.toml into the store (resumes a stopped run).
 
     An existing store accepts the campaign only if it differs by added sizes,
@@ -83,7 +87,7 @@ def run(campaign_file, store_dir, workers, scheduler, progress, only):
     try:
         summary = run_campaign(config, store_dir, workers=workers, scheduler=scheduler,
                                progress=progress, source=str(campaign_file),
-                               only=selection or None)
+                               only=selection or None, gpu=gpu)
     except Interrupted as exc:
         s = exc.args[0]
         click.echo(f"interrupted: {s.done} samples done in this run are kept, {s.remaining} "

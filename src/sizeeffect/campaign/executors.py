@@ -1,4 +1,4 @@
-"""Where tasks run: a local process pool or a Dask distributed cluster.
+"""Where tasks run: a local process pool, a Dask distributed cluster or this process's GPU.
 
 Both expose the same small interface to the driver: ``capacity`` (tasks that
 can run at once), ``submit(task) -> future``, ``wait(futures) -> finished
@@ -17,7 +17,7 @@ import threading
 import time
 
 from ..errors import InputError
-from .tasks import Outcome, Task, run_task
+from .tasks import Outcome, Task, run_task, run_task_batch
 
 #: environment set in every local worker: one thread each, the pool gives the parallelism
 _ONE_THREAD = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -198,8 +198,80 @@ class DaskExecutor:
         self.client.close()
 
 
-def make_executor(workers: int | None = None, scheduler: str | None = None):
-    """The executor asked for: ``workers`` local processes or the Dask ``scheduler``."""
+class _Done:
+    """A GpuExecutor's future: the task's Outcome once its batch has run."""
+
+    __slots__ = ("task", "result")
+
+    def __init__(self, task: Task):
+        self.task = task
+        self.result = None
+
+
+class GpuExecutor:
+    """Tasks on this process's GPU: at each :meth:`wait`, the submitted tasks of one (group,
+    size), at most ``batch`` of them, run together (:func:`.tasks.run_task_batch`: the
+    model's ``simulate_batch``, e.g. the DEM's tests one thread block a sample).  Takes every
+    task the driver has (capacity unbounded), so each batch holds all the pending samples
+    of a size; the first size submitted runs first.  ``model``: the campaign's (InputError
+    naming --gpu unless it has a GPU batch and a CUDA device, or the simulator, is there)."""
+
+    def __init__(self, model: str, batch: int = 256):
+        from ..dem.gpu import require
+        from .models import load_model
+
+        if getattr(load_model(model), "batch", None) is None:
+            raise InputError(f"model {model!r} has no GPU batch (only 'dem' has)", param="gpu")
+        try:
+            require()
+        except InputError as exc:
+            raise InputError(exc.detail, param="gpu") from None
+        if batch < 1:
+            raise InputError(f"batch must be >= 1, got {batch}", param="gpu")
+        self.batch = int(batch)
+        self.name = "gpu"
+        self._queued = []
+
+    @property
+    def capacity(self) -> int:
+        return 1 << 30
+
+    def submit(self, task: Task):
+        fut = _Done(task)
+        self._queued.append(fut)
+        return fut
+
+    def wait(self, futures) -> set:
+        finished = {f for f in futures if f.result is not None}
+        if finished:
+            return finished
+        pending = [f for f in self._queued if f in futures]
+        if not pending:
+            return set()
+        key = (pending[0].task.group, pending[0].task.size)
+        chosen = [f for f in pending if (f.task.group, f.task.size) == key][:self.batch]
+        for fut, out in zip(chosen, run_task_batch([f.task for f in chosen])):
+            fut.result = out
+        ids = {id(f) for f in chosen}
+        self._queued = [f for f in self._queued if id(f) not in ids]
+        return set(chosen)
+
+    def outcome(self, future) -> Outcome:
+        return future.result
+
+    def close(self, cancel: bool = False):
+        self._queued.clear()
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None,
+                  gpu_model: str | None = None):
+    """The executor asked for: ``workers`` local processes, the Dask ``scheduler``, or the
+    GPU of this process for the campaign model ``gpu_model``."""
+    if gpu_model is not None and (scheduler or workers):
+        raise InputError("excludes workers and scheduler (the GPU runs in the driver's "
+                         "process)", param="gpu")
+    if gpu_model is not None:
+        return GpuExecutor(gpu_model)
     if scheduler and workers:
         raise InputError("workers and scheduler exclude each other (Dask workers are "
                          "started with the cluster)")

@@ -11,7 +11,9 @@ campaign code (checking a campaign, recording its defaults, running a task) and
 - ``validate(size, **params)``: complete and check the parameters before anything runs,
   raising :class:`~sizeeffect.errors.InputError` naming the bad one, and return them (the
   model's frozen parameter dataclass); without it the names are checked against DEFAULTS;
-- ``LEGACY_DEFAULTS`` (optional): defaults that changed before stores recorded them.
+- ``LEGACY_DEFAULTS`` (optional): defaults that changed before stores recorded them;
+- ``simulate_batch(size, seeds, **params)`` (optional): several samples of one size at once
+  on a GPU (``campaign run --gpu``), one SampleResult or the sample's exception per seed.
 
 Modules are imported only when a campaign needs them, so a model appears as soon as its
 module exists.
@@ -74,6 +76,8 @@ class _ModuleModel:
     validator: Callable | None = None
     open_ended: bool = False  # simulate takes **params and the module lists no DEFAULTS
     known: tuple[str, ...] = field(default=())
+    #: the module's simulate_batch (None: the model has no GPU batch)
+    batch: Callable | None = None
 
     def validate(self, size: int, **params):
         """Names checked against the model's parameters, then the module's validate."""
@@ -89,6 +93,12 @@ class _ModuleModel:
     def simulate(self, size: int, seed, **params):
         """The module's simulate function (which checks its parameters itself)."""
         return self.function(size, seed, **params)
+
+    def simulate_batch(self, size: int, seeds, **params):
+        """The module's simulate_batch: one SampleResult or exception per seed."""
+        if self.batch is None:
+            raise InputError(f"model {self.name!r} has no GPU batch (simulate_batch)")
+        return self.batch(size, seeds, **params)
 
 
 def load_model(model: str) -> Model:
@@ -114,8 +124,10 @@ def load_model(model: str) -> Model:
                     if n not in ("size", "seed") and p.default is not inspect.Parameter.empty}
     legacy = {**defaults, **getattr(module, "LEGACY_DEFAULTS", {})}
     validator = getattr(module, "validate", None)
+    batch = getattr(module, "simulate_batch", None)
     return _ModuleModel(model, fn, dict(defaults), legacy,
-                        validator if callable(validator) else None, takes_any, tuple(known))
+                        validator if callable(validator) else None, takes_any, tuple(known),
+                        batch if callable(batch) else None)
 
 
 def model_defaults(model: str) -> tuple[dict, dict]:

@@ -68,16 +68,19 @@ def plan_tasks(config: CampaignConfig, states: dict, groups: list[dict] | None =
 
 def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = None,
                  scheduler: str | None = None, progress: bool = True,
-                 source: str = "<campaign>", only: dict | None = None) -> RunSummary:
+                 source: str = "<campaign>", only: dict | None = None,
+                 gpu: bool = False) -> RunSummary:
     """Run the missing samples of ``config`` into the store at ``store_path``.
 
     ``only`` ({sweep key: value as typed}) runs just the matching groups (the store still
-    records the whole campaign, and a later run without it does the rest).
+    records the whole campaign, and a later run without it does the rest).  ``gpu``: the
+    pending samples of a size run together on this process's GPU
+    (:class:`.executors.GpuExecutor`; the same seeds, records, retries and resume).
     """
     chosen = config.select_groups(only) if only else None  # refused before anything starts
     for params in config.groups():
         check_params(config.model, params, config.sizes, source)
-    executor = make_executor(workers, scheduler)
+    executor = make_executor(workers, scheduler, config.model if gpu else None)
     try:
         store = Store.for_run(store_path, config, source)
     except BaseException:

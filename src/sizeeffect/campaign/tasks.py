@@ -61,23 +61,33 @@ class Outcome:
     version: str = ""  # sizeeffect version of the worker that computed it
 
 
+def _result_outcome(model: str, result, wall_s: float, worker: str) -> Outcome:
+    """The Outcome of a model's SampleResult (RuntimeError if it has no strength)."""
+    from .. import __version__
+    scalars = {k: _plain(v) for k, v in result.scalars.items()}
+    if "strength" not in scalars:
+        raise RuntimeError(f"model {model!r} returned no 'strength' scalar")
+    return Outcome(ok=True, scalars=scalars, curves=result.curves,
+                   fields={k: np.asarray(v) for k, v in result.fields.items()},
+                   wall_s=wall_s, worker=worker, version=__version__)
+
+
+def _worker() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
 def run_task(task: Task) -> Outcome:
     """Simulate one sample; never raises (errors come back in the Outcome)."""
     from .. import __version__
     from .models import load_model  # imported here: cheap in workers that already have it
 
-    worker = f"{socket.gethostname()}:{os.getpid()}"
+    worker = _worker()
     t0 = time.perf_counter()
     try:
         model = load_model(task.model)
         result = model.simulate(task.size, sample_seed(task.campaign_seed, task.size, task.index),
                                 **task.params)
-        scalars = {k: _plain(v) for k, v in result.scalars.items()}
-        if "strength" not in scalars:
-            raise RuntimeError(f"model {task.model!r} returned no 'strength' scalar")
-        return Outcome(ok=True, scalars=scalars, curves=result.curves,
-                       fields={k: np.asarray(v) for k, v in result.fields.items()},
-                       wall_s=time.perf_counter() - t0, worker=worker, version=__version__)
+        return _result_outcome(task.model, result, time.perf_counter() - t0, worker)
     except InputError as exc:
         return Outcome(ok=False, error=str(exc), input_error=True,
                        wall_s=time.perf_counter() - t0, worker=worker)
@@ -85,6 +95,49 @@ def run_task(task: Task) -> Outcome:
         tb = traceback.format_exc(limit=-6)
         return Outcome(ok=False, error=f"{type(exc).__name__}: {exc}\n{tb}",
                        wall_s=time.perf_counter() - t0, worker=worker, version=__version__)
+
+
+def run_task_batch(tasks: list[Task]) -> list[Outcome]:
+    """Simulate tasks of one group and one size together with the model's
+    ``simulate_batch`` (the DEM: the biaxial tests on a GPU); never raises: one Outcome per
+    task, in order, each as :func:`run_task` would give it (its wall_s: its share of the
+    batch's time).  A failure of the whole batch is every task's."""
+    from .. import __version__
+    from .models import load_model
+
+    worker = _worker()
+    t0 = time.perf_counter()
+    first = tasks[0]
+    try:
+        model = load_model(first.model)
+        results = model.simulate_batch(
+            first.size, [sample_seed(t.campaign_seed, t.size, t.index) for t in tasks],
+            **first.params)
+    except InputError as exc:
+        wall = (time.perf_counter() - t0) / len(tasks)
+        return [Outcome(ok=False, error=str(exc), input_error=True, wall_s=wall, worker=worker)
+                for _ in tasks]
+    except Exception as exc:
+        tb = traceback.format_exc(limit=-6)
+        wall = (time.perf_counter() - t0) / len(tasks)
+        return [Outcome(ok=False, error=f"{type(exc).__name__}: {exc}\n{tb}", wall_s=wall,
+                        worker=worker, version=__version__) for _ in tasks]
+    wall = (time.perf_counter() - t0) / len(tasks)
+    out = []
+    for result in results:
+        if isinstance(result, InputError):
+            out.append(Outcome(ok=False, error=str(result), input_error=True, wall_s=wall,
+                               worker=worker))
+        elif isinstance(result, BaseException):
+            out.append(Outcome(ok=False, error=f"{type(result).__name__}: {result}",
+                               wall_s=wall, worker=worker, version=__version__))
+        else:
+            try:
+                out.append(_result_outcome(first.model, result, wall, worker))
+            except RuntimeError as exc:
+                out.append(Outcome(ok=False, error=f"RuntimeError: {exc}", wall_s=wall,
+                                   worker=worker, version=__version__))
+    return out
 
 
 def _plain(value):

@@ -73,6 +73,49 @@ def _stop_code(ea, q, q_peak, strain_at_peak, row_peak, spec):
 
 
 @nb.njit(cache=True)
+def record_row(row, clock, acc, lengths, pair_i, pair_j, pair_fn, n, spec, peak, row_number):
+    """Write one curve row of :data:`CURVE_COLUMNS` into ``row`` at the end of a record
+    window and return the stopping rule's code (:func:`_stop_code`).
+
+    clock: [step, time]; acc: window sums (sigma_xx, sigma_yy, samples), reset here;
+    lengths: (Lx, Ly); pair_i, pair_j, pair_fn: the contact list (normal forces; z counts the
+    pairs with fn > 0, Z* those of the backbone); peak: [q_peak, strain_at_peak, row of the
+    peak, ...] updated when this row (``row_number`` from the test's start) is higher.
+    The CPU loop (:func:`_test_rows`) and the device's (:mod:`.gpu.biaxial`) both use it.
+    """
+    sxx = acc[0] / acc[2]
+    syy = acc[1] / acc[2]
+    h = np.zeros((2, 2))
+    h[0, 0] = lengths[0]
+    h[1, 1] = lengths[1]
+    ea = 1.0 - lengths[1] / spec.ly0
+    ev = 1.0 - abs(np.linalg.det(h)) / spec.area0
+    q = (syy - sxx) / spec.confinement
+    n_carry = 0
+    for p in range(pair_fn.shape[0]):
+        if pair_fn[p] > 0.0:
+            n_carry += 1
+    n_b, n_c = backbone_counts(pair_i, pair_j, pair_fn, n, spec.frictional)
+    row[0] = float(int(clock[0]) - spec.step0)
+    row[1] = clock[1]
+    row[2] = ea
+    row[3] = ev
+    row[4] = q
+    row[5] = sxx
+    row[6] = syy
+    row[7] = 2.0 * n_carry / n
+    row[8] = 2.0 * n_c / n_b if n_b else 0.0
+    if q > peak[0]:
+        peak[0] = q
+        peak[1] = ea
+        peak[2] = row_number
+    acc[0] = 0.0
+    acc[1] = 0.0
+    acc[2] = 0.0
+    return _stop_code(ea, q, peak[0], peak[1], peak[2], spec)
+
+
+@nb.njit(cache=True)
 def _test_rows(max_rows, max_steps, first_init, first_rebuild, g, pairs, cell, ctrl, num, spec,
                clock, acc, peak, rows, info):
     """Advance a biaxial test by whole record rows, all bookkeeping compiled.
@@ -95,7 +138,6 @@ def _test_rows(max_rows, max_steps, first_init, first_rebuild, g, pairs, cell, c
     stop = 0
     do_init = first_init
     rebuild_now = first_rebuild
-    h = np.zeros((2, 2))
     while True:
         if max_steps >= 0 and done_here >= max_steps:
             break
@@ -115,37 +157,9 @@ def _test_rows(max_rows, max_steps, first_init, first_rebuild, g, pairs, cell, c
         acc[1] += cell.stress[1, 1]
         acc[2] += 1.0
         if (int(clock[0]) - spec.step0) % spec.steps_per_row == 0:
-            sxx = acc[0] / acc[2]
-            syy = acc[1] / acc[2]
-            h[0, 0] = cell.lengths[0]
-            h[1, 1] = cell.lengths[1]
-            ea = 1.0 - cell.lengths[1] / spec.ly0
-            ev = 1.0 - abs(np.linalg.det(h)) / spec.area0
-            q = (syy - sxx) / spec.confinement
-            n_carry = 0
-            for p in range(pairs.fn.shape[0]):
-                if pairs.fn[p] > 0.0:
-                    n_carry += 1
-            n_b, n_c = backbone_counts(pairs.i, pairs.j, pairs.fn, n, spec.frictional)
-            row = rows[nrows]
-            row[0] = float(int(clock[0]) - spec.step0)
-            row[1] = clock[1]
-            row[2] = ea
-            row[3] = ev
-            row[4] = q
-            row[5] = sxx
-            row[6] = syy
-            row[7] = 2.0 * n_carry / n
-            row[8] = 2.0 * n_c / n_b if n_b else 0.0
-            if q > peak[0]:
-                peak[0] = q
-                peak[1] = ea
-                peak[2] = peak[3] + nrows
+            stop = record_row(rows[nrows], clock, acc, cell.lengths, pairs.i, pairs.j,
+                              pairs.fn, n, spec, peak, peak[3] + nrows)
             nrows += 1
-            acc[0] = 0.0
-            acc[1] = 0.0
-            acc[2] = 0.0
-            stop = _stop_code(ea, q, peak[0], peak[1], peak[2], spec)
             if stop != 0 or nrows >= max_rows:
                 break
     peak[3] += nrows
@@ -390,14 +404,21 @@ class BiaxialTest:
 
     def _advance_rows(self, max_rows: int, max_steps: int) -> tuple[int, int]:
         """One call of the compiled loop: (steps done, rows written); appends the rows,
-        updates the peak and the status, raises BlowUpError on a blow-up."""
+        updates the peak and the status, raises BlowUpError on a blow-up.  On the backend
+        "cuda" the device runs the loop (:func:`.gpu.biaxial.advance_tests`)."""
         sim, st, ref = self.sim, self.sim.state, self.ref
+        if sim.backend == "cuda":
+            from .gpu.biaxial import advance_tests
+            (done_steps, n_rows, error), = advance_tests(
+                [self], max_rows, None if max_steps < 0 else max_steps, sim.gpu_threads)
+            if error is not None:
+                raise error
+            return done_steps, n_rows
         sim.check_runnable()
         g, pairs, cell, ctrl, num, do_init, rebuild_now = sim.kernel_view()
         spec = self._spec()
         clock = np.array([float(st.step), st.time])
-        peak = np.array([ref["q_peak"], ref["strain_at_peak"], float(ref["row_peak"]),
-                         float(len(self.rows["q"]))])
+        peak = self.peak_array()
         rows = np.empty((max_rows, len(CURVE_COLUMNS)))
         info = np.zeros(6)
         with sim.threads_set():
@@ -407,15 +428,27 @@ class BiaxialTest:
         st.step = int(clock[0])
         st.time = float(clock[1])
         n_rows = int(info[1])
-        for k in range(n_rows):
-            for c, name in enumerate(CURVE_COLUMNS):
-                self.rows[name].append(float(rows[k, c]))
-        ref.update(q_peak=float(peak[0]), strain_at_peak=float(peak[1]), row_peak=int(peak[2]))
-        if int(info[2]) != 0:
-            self.status = "done"
-            ref["stop_reason"] = STOP_REASONS[int(info[2])]
+        self.absorb_rows(rows[:n_rows], peak, int(info[2]))
         sim.finish(int(info[0]), info[5])
         return int(info[3]), n_rows
+
+    def peak_array(self) -> np.ndarray:
+        """[q_peak, strain_at_peak, row of the peak, rows so far] for :func:`record_row`."""
+        ref = self.ref
+        return np.array([ref["q_peak"], ref["strain_at_peak"], float(ref["row_peak"]),
+                         float(len(self.rows["q"]))])
+
+    def absorb_rows(self, rows: np.ndarray, peak: np.ndarray, stop: int) -> None:
+        """Append rows written by :func:`record_row`, take the peak, and end the test on a
+        stop code other than 0."""
+        for k in range(rows.shape[0]):
+            for c, name in enumerate(CURVE_COLUMNS):
+                self.rows[name].append(float(rows[k, c]))
+        self.ref.update(q_peak=float(peak[0]), strain_at_peak=float(peak[1]),
+                        row_peak=int(peak[2]))
+        if stop != 0:
+            self.status = "done"
+            self.ref["stop_reason"] = STOP_REASONS[stop]
 
     def save(self, path) -> None:
         """Write the run file: the whole simulation, curves, accumulators and summary."""

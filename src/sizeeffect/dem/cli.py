@@ -165,15 +165,25 @@ class _Progress:
               help="Stop after this many steps with a checkpoint (continue with --resume).")
 @click.option("--progress/--no-progress", default=None,
               help="Progress bar on stderr [default: when stderr is a terminal].")
+@click.option("--backend", default="cpu", show_default=True,
+              type=click.Choice(["cpu", "cuda"]),
+              help="Where the test runs: cpu, or cuda (an NVIDIA GPU with numba-cuda, "
+                   "pip install 'sizeeffect[gpu]'; NUMBA_ENABLE_CUDASIM=1: its simulator).")
 def biaxial(sample, inertial_number, max_strain, softening_drop, softening_strain, damping,
             biax_dt_fraction, friction, record_strain, out, json_out, csv_out, plot_out, vtk_out, resume,
-            checkpoint_minutes, max_steps, progress):
+            checkpoint_minutes, max_steps, progress, backend):
     """Biaxial test of a prepared SAMPLE: axial strain rate from I, lateral stress sigma3.
 
     Prints (or writes with --json) {"strength" (peak (sigma1 - sigma3)/sigma3),
     "strain_at_peak", "phi_ini", "z_star_ini", "n_grains", "steps", "wall_s", ...}.
     """
     from .biaxial import BiaxialTest, load_sample
+    if backend == "cuda":
+        from .gpu import require
+        try:
+            require()
+        except InputError as exc:
+            raise exc.for_option("--backend") from None
     if max_steps is not None and max_steps < 1:
         raise InputError(f"option '--max-steps': expected a positive integer, got {max_steps}")
     if not (checkpoint_minutes >= 0):
@@ -212,6 +222,7 @@ def biaxial(sample, inertial_number, max_strain, softening_drop, softening_strai
                                checkpoint_interval_s=60.0 * checkpoint_minutes)
         sim, summary, _ = load_sample(sample)
         test = BiaxialTest.start(sim, params, summary)
+    test.sim.backend = backend
     enabled = sys.stderr.isatty() if progress is None else progress
     bar = _Progress(test.params.max_strain, test.rows["axial_strain"][-1], enabled)
     try:

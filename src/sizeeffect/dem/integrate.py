@@ -480,14 +480,10 @@ class Simulation:
     def __init__(self, state: DemState, law: ContactLaw | None = None,
                  control: CellControl | None = None, dt: float | None = None,
                  skin: float = SKIN, threads: int | None = None, backend: str = "cpu"):
-        if backend not in ("cpu", "cuda"):
-            raise InputError(f"Simulation: backend must be 'cpu' or 'cuda', got {backend!r}")
-        if backend == "cuda":
-            from .gpu import require
-            require()
         self.backend = backend
-        #: threads per block of the cuda backend (the bits depend on it)
-        self.gpu_threads = 128
+        #: threads per block of the cuda backend (the bits depend on it; None: 128 on a
+        #: device, 8 in numba-cuda's simulator)
+        self.gpu_threads = None
         if not isinstance(state, DemState):
             raise InputError("Simulation: state must be a DemState")
         self.state = state
@@ -524,6 +520,21 @@ class Simulation:
         if self.state.n < SMALL_SYSTEM:
             return 1
         return nb.config.NUMBA_NUM_THREADS
+
+    @property
+    def backend(self) -> str:
+        """"cpu" or "cuda" (numba-cuda and a device, or its simulator, needed: checked when
+        set); may be changed between runs (the state stays on the host between them)."""
+        return self._backend
+
+    @backend.setter
+    def backend(self, name: str):
+        if name not in ("cpu", "cuda"):
+            raise InputError(f"Simulation: backend must be 'cpu' or 'cuda', got {name!r}")
+        if name == "cuda":
+            from .gpu import require
+            require()
+        self._backend = name
 
     @property
     def law(self) -> ContactLaw:

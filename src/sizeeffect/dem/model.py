@@ -68,29 +68,75 @@ def validate(size, **params) -> None:
     split_params(params)
 
 
-def simulate(size, seed, **params):
+def _start(protocol, size, seed, prep, biax, backend):
+    """Prepare one sample (on the CPU) and start its test on ``backend``: (test, prep wall
+    seconds).  The test's first force evaluation runs where the preparation ran."""
+    t0 = time.perf_counter()
+    sim, summary, _ = prepare(protocol, size, seed, prep)
+    prep_wall = time.perf_counter() - t0
+    test = BiaxialTest.start(sim, biax, summary)
+    sim.backend = backend
+    return test, prep_wall
+
+
+def _result(test, prep_wall):
+    from ..result import SampleResult
+    scalars = test.summary()
+    scalars["prep_wall_s"] = prep_wall
+    return SampleResult(scalars=scalars, curves=test.curves(), fields={})
+
+
+def simulate(size, seed, *, backend: str = "cpu", **params):
     """Prepare one sample and run its biaxial test: a :class:`sizeeffect.result.SampleResult`.
 
     ``params``: ``protocol`` (HC, LC1, LC2) and the options of :class:`PrepParams` and
     :class:`BiaxialParams` (e.g. ``inertial_number``, ``max_strain``, ``stiffness``,
-    ``damping``, ``shaking_steps``).  Scalars: the ``dem biaxial`` JSON plus ``phi_ini``,
-    ``z_star_ini``, ``rattler_fraction_ini`` and ``prep_wall_s``; curves: q, strains, z, Z*.
+    ``damping``, ``shaking_steps``).  ``backend``: where the test runs, "cpu" or "cuda" (the
+    preparation runs on the CPU either way; not a parameter of the sample: the results agree
+    to round-off).  Scalars: the ``dem biaxial`` JSON plus ``phi_ini``, ``z_star_ini``,
+    ``rattler_fraction_ini`` and ``prep_wall_s``; curves: q, strains, z, Z*.
     A blow-up or a compression out of steps raises :class:`SampleFailed` (bad parameters raise
     InputError).
     """
-    from ..result import SampleResult
     check_size(size)
     protocol, prep, biax = split_params(params)
-    t0 = time.perf_counter()
+    if backend == "cuda":
+        from .gpu import require
+        require()
     try:
-        sim, summary, _ = prepare(protocol, size, seed, prep)
-        prep_wall = time.perf_counter() - t0
-        test = BiaxialTest.start(sim, biax, summary)
+        test, prep_wall = _start(protocol, size, seed, prep, biax, backend)
         test.run()
     except (BlowUpError, EquilibriumError) as exc:
         # this sample failed (its parameters were valid): a campaign records it as failed
         # and goes on, instead of stopping as it does for a bad parameter
         raise SampleFailed(str(exc)) from None
-    scalars = test.summary()
-    scalars["prep_wall_s"] = prep_wall
-    return SampleResult(scalars=scalars, curves=test.curves(), fields={})
+    return _result(test, prep_wall)
+
+
+def simulate_batch(size, seeds, **params):
+    """The samples ``seeds`` of one size with the same ``params``, their biaxial tests run
+    together on the GPU (:func:`.gpu.biaxial.run_tests`, one thread block a sample); the
+    preparations run on the CPU one after another.  Returns one entry per seed, in order:
+    the :class:`sizeeffect.result.SampleResult` that :func:`simulate` gives (to round-off),
+    or the sample's :class:`SampleFailed` (or InputError of the backend).  Bad parameters
+    or no device: InputError.  ``wall_s`` of a sample: its share of the batch's test time.
+    """
+    check_size(size)
+    protocol, prep, biax = split_params(params)
+    from .gpu import require
+    from .gpu.biaxial import run_tests
+    require()
+    out = [None] * len(seeds)
+    started = []
+    for k, seed in enumerate(seeds):
+        try:
+            started.append((k,) + _start(protocol, size, seed, prep, biax, "cuda"))
+        except (BlowUpError, EquilibriumError) as exc:
+            out[k] = SampleFailed(str(exc))
+    errors = run_tests([test for _, test, _ in started])
+    for (k, test, prep_wall), err in zip(started, errors):
+        if err is None:
+            out[k] = _result(test, prep_wall)
+        else:
+            out[k] = SampleFailed(str(err)) if isinstance(err, BlowUpError) else err
+    return out

@@ -32,11 +32,11 @@ def require() -> None:
 def run_batch(sims, nsteps: int, threads: int | None = None):
     """Advance the simulations ``sims`` (each its own state, law, control, dt) by ``nsteps``
     steps together, one thread block per sample; states written back.  Returns (steps,
-    rebuilds, wall seconds).  The same bits as running each alone with the same threads."""
+    rebuilds, wall seconds).  The same bits as running each alone with the same threads
+    (None: :func:`.runner.default_threads`)."""
     require()
-    from .runner import THREADS
     from .runner import run_batch as _run
-    return _run(sims, nsteps, THREADS if threads is None else threads)
+    return _run(sims, nsteps, threads)
 
 
 __all__ = ["require", "run_batch"]

@@ -1,7 +1,7 @@
 """CUDA kernels of the DEM step (numba-cuda): one thread block advances one sample.
 
 A launch of :func:`step_kernel` with B blocks advances B independent samples (padded to the
-largest N) by ``nsteps`` steps with no host round trip: the neighbour search, the spring
+largest N) by its own number of steps with no host round trip: the neighbour search, the spring
 transfer, the pair law, the gather, the integration, the cell control and the blow-up checks
 all run inside the block, phases separated by ``syncthreads``.  The step is the CPU engine's
 (:func:`..integrate.integrate`), in the same order, with the same arithmetic per pair.
@@ -353,16 +353,21 @@ def make_step_kernel(tpb: int):
     opts = {} if config.ENABLE_CUDASIM else {"max_registers": min(255, 65536 // tpb - 8)}
 
     @cuda.jit(**opts)
-    def step_kernel(nsteps, do_init, rebuild_now, n_arr, s, v, w, force, torque, radius, mass,
+    def step_kernel(todo, do_init, rebuild_now, n_arr, s, v, w, force, torque, radius, mass,
                     inv_mass, inv_inertia, pk, wh, ref_s, nbr, nsh, ncnt, spring, pf, nbr_old,
                     spring_old, cstart, cfill, members, cell_of, lengths, rate, stress,
-                    stress_prev, ref_len, ckind, cvalue, cmass, cmaxr, num, info):
-        """Advance sample blockIdx.x by ``nsteps`` steps (the CPU's integrate()).
+                    stress_prev, ref_len, ckind, cvalue, cmass, cmaxr, num, every, acc, info):
+        """Advance sample b = blockIdx.x by ``todo[b]`` steps (the CPU's integrate()).
 
-        info[b] <- [status, steps done, rebuilds, max overlap of the last evaluation]."""
+        Stress sampling of the biaxial test: where every[b] > 0, after each step whose count
+        in this launch is a multiple of every[b], acc[b] += (sigma_xx, sigma_yy, 1) (the CPU
+        test's sums over its chunks of sample_steps steps).  info[b] <- [status, steps
+        done, rebuilds, max overlap of the last evaluation]."""
         b = cuda.blockIdx.x
         t = cuda.threadIdx.x
         n = n_arr[b]
+        nsteps = todo[b]
+        sample_every = every[b]
         red = cuda.shared.array((tpb, _NRED), float64)
         # flags: status, d2 of the last drift, "more" (drift of the next step), rebuild
         flags = cuda.shared.array(4, float64)
@@ -464,6 +469,10 @@ def make_step_kernel(tpb: int):
                         flags[0] = BLOWUP_NAN
                     elif red[0, 8] > num[b, NUM_OLIM]:
                         flags[0] = BLOWUP_OVERLAP
+                if flags[0] == 0.0 and sample_every > 0 and (step + 1) % sample_every == 0:
+                    acc[b, 0] += stress[b, 0, 0]
+                    acc[b, 1] += stress[b, 1, 1]
+                    acc[b, 2] += 1.0
             cuda.syncthreads()
             done += 1
             if flags[2] != 0.0:
@@ -480,3 +489,16 @@ def make_step_kernel(tpb: int):
             info[b, 3] = omax
 
     return step_kernel
+
+
+@cuda.jit
+def normal_forces_kernel(pf, fn):
+    """fn[b, i, k] <- pf[b, i, k, 2]: the normal forces of the rows, for a record row's
+    download (a quarter of the pair forces)."""
+    b = cuda.blockIdx.x
+    n_i = pf.shape[1]
+    m = pf.shape[2]
+    for e in range(cuda.threadIdx.x, n_i * m, cuda.blockDim.x):
+        i = e // m
+        k = e - i * m
+        fn[b, i, k] = pf[b, i, k, 2]

@@ -19,8 +19,10 @@ from ..contacts import pair_sqrt_mass
 from ..neighbors import INDEX, ContactList, build_csr
 from . import kernels as K
 
-#: threads per block (one block per sample)
+#: threads per block (one block per sample) on a device
 THREADS = 128
+#: threads per block in numba-cuda's simulator (each simulated thread is a Python thread)
+SIM_THREADS = 8
 #: neighbour slots per grain (a grain of D_max touches at most ~13 of D_min/3 within the skin)
 MAX_NEIGHBORS = 32
 #: steps per launch: status and overlap come back to the host this often
@@ -57,21 +59,37 @@ def _rows_from_contacts(c: ContactList, n: int, m: int):
     return nbr, nsh, count.astype(np.int32), spring, pf
 
 
+def own_slots(nbr: np.ndarray, cnt: np.ndarray):
+    """(grain i, slot) of every pair i < j in full rows ``nbr`` (N, M) with ``cnt`` (N,)
+    partners, in the order of the CPU contact list (i, then j increasing)."""
+    n, m = nbr.shape
+    own = (nbr > np.arange(n)[:, None]) & (np.arange(m)[None, :] < cnt[:, None])
+    pi, slot = np.nonzero(own)
+    return pi.astype(INDEX), slot
+
+
+def default_threads() -> int:
+    """Threads per block when none are asked for: :data:`THREADS` on a device,
+    :data:`SIM_THREADS` in the simulator (the bits depend on it)."""
+    from numba import config
+    return SIM_THREADS if config.ENABLE_CUDASIM else THREADS
+
+
 class DeviceBatch:
     """B simulations (:class:`..integrate.Simulation`) resident on the device.
 
     Each keeps its own state, law, control, time step and skin; they advance together.
-    ``threads``: threads per block (a power of two; the bits depend on it, not on B);
-    ``max_neighbors``: row width.
+    ``threads``: threads per block (a power of two; the bits depend on it, not on B; None:
+    :func:`default_threads`); ``max_neighbors``: row width.
     """
 
-    def __init__(self, sims, threads: int = THREADS, max_neighbors: int = MAX_NEIGHBORS):
+    def __init__(self, sims, threads: int | None = None, max_neighbors: int = MAX_NEIGHBORS):
         from numba import cuda
         self.cuda = cuda
         self.sims = list(sims)
         if not self.sims:
             raise InputError("cuda backend: no simulations to run")
-        self.threads = int(threads)
+        self.threads = default_threads() if threads is None else int(threads)
         self.m = int(max_neighbors)
         self.kernel = K.make_step_kernel(self.threads)
         self.upload()
@@ -149,6 +167,9 @@ class DeviceBatch:
         host["cstart"] = np.zeros((bsz, ncell + 1), np.int32)
         host["cfill"] = np.zeros((bsz, ncell + 1), np.int32)
         host["info"] = np.zeros((bsz, 4))
+        host["todo"] = np.zeros(bsz, np.int64)
+        host["every"] = np.zeros(bsz, np.int64)
+        host["acc"] = np.zeros((bsz, 3))
         self.host = host
         self.dev = {k: self.cuda.to_device(a) for k, a in host.items()}
 
@@ -156,13 +177,49 @@ class DeviceBatch:
               "inv_inertia", "pk", "wh", "ref_s", "nbr", "nsh", "ncnt", "spring", "pf",
               "nbr_old", "spring_old", "cstart", "cfill", "members", "cell_of", "lengths",
               "rate", "stress", "stress_prev", "ref_len", "ckind", "cvalue", "cmass", "cmaxr",
-              "num", "info")
+              "num", "every", "acc", "info")
 
-    def _launch(self, nsteps: int, do_init: bool, rebuild_now: bool) -> np.ndarray:
+    def _launch(self, nsteps, do_init: bool, rebuild_now: bool) -> np.ndarray:
+        """One launch: sample b advances nsteps[b] steps (an int: the same for all);
+        returns info (B, 4): status, steps done, rebuilds, max overlap."""
         d = self.dev
-        self.kernel[len(self.sims), self.threads](nsteps, do_init, rebuild_now,
+        todo = np.broadcast_to(np.asarray(nsteps, np.int64), (len(self.sims),))
+        d["todo"].copy_to_device(np.ascontiguousarray(todo))
+        self.kernel[len(self.sims), self.threads](d["todo"], do_init, rebuild_now,
                                                   *(d[k] for k in self._ORDER))
         return d["info"].copy_to_host()
+
+    def stage(self) -> np.ndarray | None:
+        """Bring every sample to the same stage (list built, forces evaluated) with a
+        launch of no steps, so that later launches need no per-sample start flags.
+        Returns that launch's info (B, 4), None when no launch was needed."""
+        if not (any(self.do_init) or any(self.rebuild_now)):
+            return None
+        info = self._launch(0, any(self.do_init), any(self.rebuild_now))
+        self.do_init = [False] * len(self.sims)
+        self.rebuild_now = [False] * len(self.sims)
+        return info
+
+    def set_sampling(self, every, acc) -> None:
+        """Stress samples of the biaxial test: sample b adds its (sigma_xx, sigma_yy, 1) to
+        its window sums every ``every[b]`` steps of a launch (0: never); ``acc`` (B, 3) the
+        sums to start from."""
+        self.dev["every"].copy_to_device(np.asarray(every, np.int64))
+        self.dev["acc"].copy_to_device(np.ascontiguousarray(acc, dtype=np.float64))
+
+    def window_sums(self) -> np.ndarray:
+        """The window sums (B, 3) on the device."""
+        return self.dev["acc"].copy_to_host()
+
+    def row_data(self):
+        """What a record row needs, from the device: cell lengths (B, 2), window sums
+        (B, 3), partners (B, N, M), partner counts (B, N) and normal forces (B, N, M)."""
+        d = self.dev
+        if "fn" not in d:
+            d["fn"] = self.cuda.device_array(d["nbr"].shape, np.float64)
+        K.normal_forces_kernel[len(self.sims), self.threads](d["pf"], d["fn"])
+        return (d["lengths"].copy_to_host(), d["acc"].copy_to_host(), d["nbr"].copy_to_host(),
+                d["ncnt"].copy_to_host(), d["fn"].copy_to_host())
 
     def run(self, nsteps: int, chunk: int = CHUNK_STEPS):
         """Advance every sample ``nsteps`` steps (chunks of ``chunk`` steps per launch);
@@ -238,12 +295,8 @@ class DeviceBatch:
             st.stress[:] = h["stress"][b]
             st.stress_prev[:] = h["stress_prev"][b]
             st.h = np.diag(h["lengths"][b])
-            nbr = h["nbr"][b, :n]
-            cnt = h["ncnt"][b, :n]
-            own = (nbr > np.arange(n)[:, None]) & (np.arange(self.m)[None, :] < cnt[:, None])
-            pi, slot = np.nonzero(own)
-            pi = pi.astype(INDEX)
-            pj = nbr[pi, slot].astype(INDEX)
+            pi, slot = own_slots(h["nbr"][b, :n], h["ncnt"][b, :n])
+            pj = h["nbr"][b, :n][pi, slot].astype(INDEX)
             pf = h["pf"][b, :n][pi, slot]
             row_start, j_start, j_pair = build_csr(pi, pj, n)
             st.contacts = ContactList(
@@ -267,7 +320,7 @@ def run_simulation(sim, nsteps: int):
     return RunStats(steps=done, rebuilds=rebuilds, wall_s=wall)
 
 
-def run_batch(sims, nsteps: int, threads: int = THREADS):
+def run_batch(sims, nsteps: int, threads: int | None = None):
     """Advance several simulations ``nsteps`` steps in one launch per chunk (batched mode);
     their states are written back.  Returns (steps, rebuilds, wall seconds)."""
     batch = DeviceBatch(sims, threads=threads)
