@@ -202,3 +202,98 @@ def test_backend_errors_are_one_line(packing, monkeypatch):
     monkeypatch.setitem(sys.modules, "numba.cuda", None)
     with pytest.raises(InputError, match="needs numba-cuda: pip install"):
         dem.Simulation(packing.state, backend="cuda")
+
+
+# ---- the biaxial test on the device ------------------------------------------------------
+#: a short, fast test: 20 steps a row (I = 0.05, 7.2e-4 of strain), 6 rows to the cap 0.004
+SHORT = dict(inertial_number=0.05, max_strain=0.004, record_strain=1e-3)
+
+
+def _test_on(sim, backend, **over):
+    s = sim.copy()
+    if backend == "cuda":
+        s.backend = "cuda"
+        s.gpu_threads = THREADS
+    from sizeeffect.dem.biaxial import BiaxialParams, BiaxialTest
+    return BiaxialTest.start(s, BiaxialParams(**{**SHORT, **over}), {})
+
+
+def _curves(test):
+    return {c: np.asarray(v) for c, v in test.rows.items()}
+
+
+def test_the_biaxial_test_runs_on_the_device_and_follows_the_cpu_test(small, monkeypatch):
+    """Rows, peak and stop of the device test equal the CPU test's to round-off: strains,
+    positions 1e-9 relative, stresses and q 1e-9 sigma3, z and Z* exactly; the CPU's
+    compiled test loop is never entered."""
+    from sizeeffect.dem import biaxial
+    cpu = _test_on(small, "cpu")
+    assert cpu.run() == "done"
+    dev = _test_on(small, "cuda")
+
+    def no_cpu_loop(*args):
+        raise AssertionError("the CPU test loop ran")
+    monkeypatch.setattr(biaxial, "_test_rows", no_cpu_loop)
+    assert dev.run() == "done"
+    a, b = _curves(cpu), _curves(dev)
+    assert len(a["q"]) == len(b["q"]) == 7 and cpu.ref["steps_per_row"] == 20
+    for c in ("step", "time", "z", "z_star"):
+        assert np.array_equal(a[c], b[c]), c
+    for c in ("axial_strain", "volumetric_strain"):
+        assert np.abs(b[c] - a[c]).max() <= 1e-9 * np.abs(a[c]).max(), c
+    for c in ("q", "sigma_xx", "sigma_yy"):
+        assert np.abs(b[c] - a[c]).max() <= 1e-9, c
+    assert a["q"].max() > 1.0 and a["z"].min() > 2.0        # a loaded, connected packing
+    sc, sd = cpu.summary(), dev.summary()
+    assert abs(sd["strength"] - sc["strength"]) <= 1e-9
+    assert sd["strain_at_peak"] == sc["strain_at_peak"] and sd["stop_reason"] == "max_strain"
+    assert sd["steps"] == sc["steps"] == 120
+    scale = np.abs(cpu.sim.state.positions).max()
+    assert np.abs(dev.sim.state.positions - cpu.sim.state.positions).max() <= 1e-9 * scale
+    assert dev.sim.state.time == cpu.sim.state.time
+
+
+def test_a_device_test_gives_the_same_bits_twice_and_when_split(small):
+    """Two unbroken device tests, and one stopped in the middle of a record window by
+    max_steps (its window sums carried on the host) then continued, give the same bits."""
+    over = dict(max_strain=0.002, sample_steps=10)
+    runs = [_test_on(small, "cuda", **over) for _ in range(3)]
+    runs[0].run()
+    runs[1].run()
+    split = runs[2]
+    assert split.run(max_steps=10) == "running"
+    assert split.acc[2] == 1.0 and len(split.rows["q"]) == 1   # one stress sample, no row
+    assert split.run() == "done"
+    ref = _curves(runs[0])
+    for other in runs[1:]:
+        for c, v in _curves(other).items():
+            assert np.array_equal(v, ref[c]), c
+        for name in ("s", "v", "omega", "force", "h", "rate", "stress"):
+            assert np.array_equal(getattr(other.sim.state, name),
+                                  getattr(runs[0].sim.state, name)), name
+        assert other.ref["q_peak"] == runs[0].ref["q_peak"]
+
+
+def test_tests_in_one_batch_give_the_bits_of_single_tests_and_a_blow_up_ends_one(small):
+    """Two tests of different strain rates (different record windows) and a third that blows
+    up (time step x 40) advance together: the first two equal the same tests run alone, the
+    third ends with its BlowUpError."""
+    from sizeeffect.dem.gpu.biaxial import run_tests
+    rates = (dict(inertial_number=0.05, max_strain=0.0014),
+             dict(inertial_number=0.04, max_strain=0.0014))
+    alone = [_test_on(small, "cuda", **r) for r in rates]
+    for t in alone:
+        t.run()
+    together = [_test_on(small, "cuda", **r) for r in rates]
+    bad = _test_on(small, "cuda", **rates[0])
+    bad.sim.dt *= 40.0
+    errors = run_tests([together[0], bad, together[1]], threads=THREADS)
+    assert errors[0] is None and errors[2] is None
+    assert isinstance(errors[1], dem.BlowUpError) and "sample 1 of the batch" in str(errors[1])
+    assert alone[0].ref["steps_per_row"] != alone[1].ref["steps_per_row"]
+    for a, b in zip(alone, together):
+        assert b.status == "done"
+        for c, v in _curves(b).items():
+            assert np.array_equal(v, _curves(a)[c]), c
+        assert np.array_equal(a.sim.state.s, b.sim.state.s)
+        assert a.summary()["strength"] == b.summary()["strength"]
