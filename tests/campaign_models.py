@@ -53,3 +53,27 @@ def flaky(size, seed, always=(), once_dir="", sleep=0.0, crash=""):
             raise RuntimeError(f"first attempt of sample {index} fails")
     rng = np.random.default_rng(seed)
     return SampleResult(scalars={"strength": float(rng.random())})
+
+
+def batched(size, seed, m=5.0, batch_log="", fail=""):
+    """weakest_link with a GPU batch (:func:`simulate_batch`, for ``campaign run --gpu``);
+    ``fail``: sample indices (a comma string) that fail, one at a time or in a batch."""
+    index = int(seed.entropy[2])
+    if str(index) in [s for s in str(fail).split(",") if s]:
+        raise RuntimeError(f"deliberate failure of sample {index}")
+    return weakest_link(size, seed, m=m)
+
+
+def simulate_batch(size, seeds, m=5.0, batch_log="", fail=""):
+    """The batch of :func:`batched`: appends "size: i,j,..." (the sample indices) to the
+    file ``batch_log``; a failing sample's entry is its exception."""
+    if batch_log:
+        with open(batch_log, "a") as f:
+            f.write(f"{size}: {','.join(str(s.entropy[2]) for s in seeds)}\n")
+    out = []
+    for seed in seeds:
+        try:
+            out.append(batched(size, seed, m=m, fail=fail))
+        except RuntimeError as exc:
+            out.append(exc)
+    return out

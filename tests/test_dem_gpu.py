@@ -297,3 +297,39 @@ def test_tests_in_one_batch_give_the_bits_of_single_tests_and_a_blow_up_ends_one
             assert np.array_equal(v, _curves(a)[c]), c
         assert np.array_equal(a.sim.state.s, b.sim.state.s)
         assert a.summary()["strength"] == b.summary()["strength"]
+
+
+def test_dem_biaxial_backend_cuda_on_the_command_line(tmp_path, capsys, monkeypatch):
+    """`dem biaxial --backend cuda` gives the CPU command's strength (to 1e-9 sigma3) and
+    curve length; without a device: one line naming --backend."""
+    import json
+
+    from sizeeffect.cli import main
+
+    def cli(*args):
+        with pytest.raises(SystemExit) as exc:
+            main([str(a) for a in args])
+        cap = capsys.readouterr()
+        return exc.value.code, cap.out, cap.err
+
+    sample = tmp_path / "s.h5"
+    assert cli("dem", "prepare", "--protocol", "HC", "--size", "6", "--seed", "2",
+               "--out", sample)[0] == 0
+    short = ["--inertial-number", "0.05", "--max-strain", "0.0015", "--record-strain", "1e-3"]
+    out = {}
+    for backend in ("cpu", "cuda"):
+        code, stdout, err = cli("dem", "biaxial", sample, *short, "--backend", backend,
+                                "--out", tmp_path / f"{backend}.h5", "--csv",
+                                tmp_path / f"{backend}.csv")
+        assert code == 0, err
+        out[backend] = json.loads(stdout)
+    assert abs(out["cuda"]["strength"] - out["cpu"]["strength"]) <= 1e-9
+    assert out["cuda"]["steps"] == out["cpu"]["steps"] > 0
+    assert (tmp_path / "cuda.csv").read_text().count("\n") == \
+        (tmp_path / "cpu.csv").read_text().count("\n")
+    from numba import cuda
+    monkeypatch.setattr(cuda, "is_available", lambda: False)
+    code, _, err = cli("dem", "biaxial", sample, "--backend", "cuda", "--out",
+                       tmp_path / "x.h5")
+    assert code != 0 and err.strip().startswith("error: --backend: backend 'cuda': no CUDA")
+    assert "\n" not in err.strip()
