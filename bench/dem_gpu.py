@@ -9,8 +9,13 @@
    8 x 8) on the device and with the CPU engine on all the machine's cores, same script;
 3. a batched run of 64 samples at L = 20 (N = 400 each, 64 packings prepared in parallel on
    the CPU), particle-steps/s over the batch;
-4. the HC L = 212 biaxial test to 3 % strain: reported as skipped (the test's bookkeeping and
-   an HC preparation at L = 212 are CPU work of hours; see docs/PERFORMANCE.md).
+4. biaxial tests on the device: 64 HC samples at L = 20 (prepared in parallel on the CPU),
+   their tests (I = 5e-5, to 0.2 % axial strain) run together (``dem.gpu.biaxial.run_tests``,
+   as ``campaign run --gpu`` runs them), sample 0's test also on the CPU: largest q and
+   strain differences of its rows, the same steps and rows, particle-steps/s of the batch;
+5. the HC L = 212 biaxial test to 3 % strain: reported as skipped (one thread block a sample
+   puts N = 45 000 on one streaming multiprocessor, and an HC preparation at L = 212 is CPU
+   work of hours; see docs/PERFORMANCE.md).
 
 Each device measurement runs whole launches until ``--measure-s`` seconds have passed
 (after a warm-up launch that compiles the kernel).  ``--tiny``: numba-cuda's simulator
@@ -138,6 +143,57 @@ def batched(n: int, count: int, chunk: int, seconds: float, cores: int):
          gpu_particle_steps_per_s=total, prepare_s=round(prep, 1))
 
 
+def _prepare_hc(args):
+    from sizeeffect.dem.prepare import PrepParams, prepare
+    size, seed = args
+    sim, summary, _ = prepare("HC", size, seed, PrepParams())
+    return sim, summary
+
+
+def biaxial_tests(size: int, count: int, params: dict, cores: int):
+    """``count`` HC samples at ``size``, their tests together on the device; sample 0's on
+    the CPU too (the rows compared)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from sizeeffect.dem.biaxial import BiaxialParams, BiaxialTest
+    from sizeeffect.dem.gpu.biaxial import run_tests
+    t0 = time.perf_counter()
+    jobs = [(size, 200 + k) for k in range(count)]
+    if TINY:
+        prepared = [_prepare_hc(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(cores) as pool:
+            prepared = list(pool.map(_prepare_hc, jobs))
+    prep = time.perf_counter() - t0
+    bp = BiaxialParams(**params)
+    cpu = BiaxialTest.start(prepared[0][0].copy(), bp, prepared[0][1])
+    t0 = time.perf_counter()
+    cpu.run()
+    cpu_wall = time.perf_counter() - t0
+    tests = []
+    for sim, summary in prepared:
+        test = BiaxialTest.start(sim, bp, summary)
+        sim.backend = "cuda"
+        tests.append(test)
+    t0 = time.perf_counter()
+    errors = run_tests(tests)
+    wall = time.perf_counter() - t0
+    a, b = cpu.rows, tests[0].rows
+    same = len(a["q"]) == len(b["q"]) and a["step"] == b["step"]
+    dq = float(np.abs(np.subtract(a["q"], b["q"])).max()) if same else None
+    dea = float(np.abs(np.subtract(a["axial_strain"], b["axial_strain"])).max()) \
+        if same else None
+    steps = sum(t.summary()["steps"] * t.sim.state.n for t in tests)
+    emit(check="biaxial_tests", samples=count, size=size, params=params, rows=len(b["q"]),
+         same_steps_and_rows=same, max_q_diff_sample0=dq, max_axial_strain_diff_sample0=dea,
+         strength_cpu_sample0=cpu.summary()["strength"],
+         strength_gpu_sample0=tests[0].summary()["strength"],
+         failed=sum(e is not None for e in errors), gpu_wall_s=round(wall, 2),
+         gpu_particle_steps_per_s=steps / wall,
+         cpu_particle_steps_per_s_sample0=cpu.summary()["steps"] * cpu.sim.state.n / cpu_wall,
+         prepare_s=round(prep, 1), ok=bool(same and dq is not None and dq < 1e-6))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tiny", action="store_true", help="simulator, tiny sizes")
@@ -158,15 +214,19 @@ def main(argv=None):
         agreement(pack, 10)
         throughput([pack, tiled(pack, 2)], 5, seconds, cores)
         batched(36, 3, 5, seconds, cores)
+        biaxial_tests(6, 2, dict(inertial_number=0.05, max_strain=0.0015,
+                                 record_strain=1e-3), cores)
     else:
         pack = dense_packing(4096)
         agreement(pack, 1000)
         small = dense_packing(2809)
         throughput([pack, tiled(small, 4), tiled(small, 8)], 200, seconds, cores)
         batched(400, 64, 1000, seconds, cores)
+        biaxial_tests(20, 64, dict(inertial_number=5e-5, max_strain=0.002), cores)
     emit(check="hc212_biaxial", skipped=True,
-         reason="the biaxial test's bookkeeping runs on the CPU (dem.biaxial) and an HC "
-                "L = 212 preparation is hours of CPU work; not part of this check")
+         reason="one thread block a sample: N = 44 944 would run on one streaming "
+                "multiprocessor (no multi-block step is written), and an HC L = 212 "
+                "preparation is hours of CPU work; not part of this check")
     emit(check="total", wall_s=round(time.perf_counter() - t0, 1))
 
 

@@ -472,7 +472,7 @@ def test_a_sample_rerun_alone_after_a_crash_runs_alone(tmp_path, monkeypatch):
     import sizeeffect.campaign.runner as runner
 
     pool = _PoolModel(crash={1}, capacity=2)
-    monkeypatch.setattr(runner, "make_executor", lambda workers, scheduler: pool)
+    monkeypatch.setattr(runner, "make_executor", lambda *args: pool)
     cfg = parse_config(dict(model="campaign_models:flaky", sizes=[4], samples=6, seed=3),
                        "t.toml")
     summary = run(cfg, tmp_path / "st", workers=2)

@@ -101,7 +101,9 @@ def simulate(model: str, size: int, seed=0, **params):
     **params
         The model's options, as its command-line options with underscores
         (``friction_angle=30``, ``disorder=0.3``, ``protocol="LC1"``); unknown or invalid
-        ones raise :class:`~sizeeffect.errors.InputError` naming them.
+        ones raise :class:`~sizeeffect.errors.InputError` naming them.  The DEM also takes
+        ``backend="cuda"``: its biaxial test on an NVIDIA GPU (numba-cuda; the preparation
+        stays on the CPU).
 
     Returns
     -------

@@ -176,6 +176,8 @@ def biaxial(sample, inertial_number, max_strain, softening_drop, softening_strai
 
     Prints (or writes with --json) {"strength" (peak (sigma1 - sigma3)/sigma3),
     "strain_at_peak", "phi_ini", "z_star_ini", "n_grains", "steps", "wall_s", ...}.
+    With --backend cuda the steps, stress samples and window sums run on the GPU and only
+    each record row's data comes back to the host.
     """
     from .biaxial import BiaxialTest, load_sample
     if backend == "cuda":
