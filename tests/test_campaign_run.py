@@ -175,6 +175,13 @@ def test_time_left_charges_each_size_its_own_cost():
     assert est.wall_seconds(100) == pytest.approx(160.0, rel=1e-12)  # one L = 40 sample
     assert est.text(2).startswith("14 pending ≈ 13.9 min of sample time, about 7.0 min on 2 workers")
     assert "p = 2" in est.text(2)
+    # four timed sizes of 10 + 0.05 L^2.5 s: the start-up cost and the power are recovered,
+    # so L = 113 is charged what the law gives (a power law through 28 and 40 would not)
+    law = {L: 10 + 0.05 * L ** 2.5 for L in (10, 14, 20, 28, 40)}
+    four = CostModel.from_samples(list(law), list(law.values()))
+    assert four.exponent == pytest.approx(2.5, rel=1e-6)
+    assert four.seconds(113) == pytest.approx(10 + 0.05 * 113 ** 2.5, rel=1e-6)
+    assert CostModel(dict(list(law.items())[-2:])).seconds(113) < 0.95 * four.seconds(113)
     assert workers_of("local:2") == 2 and workers_of("dask:tcp://h:8786") is None
     one = estimate(samples[samples["size"] == 10], counts)  # one timed size: p = 2 assumed
     assert one.sample_seconds == pytest.approx(10 * 19.6 + 4 * 160.0, rel=1e-12)

@@ -3,10 +3,11 @@
 A sample's cost grows steeply with its size (a DEM sample at L = 113 costs ~8x one at
 L = 40), so the rate of samples per minute of a run says little about the time left.  Here each
 pending sample is charged the mean wall time of the done samples of its group and size; a size
-with none done yet is charged by :class:`CostModel` (a power law through the nearest timed
-sizes: through the two largest for larger sizes, where a fit over all sizes would be flattened
-by the fixed start-up cost of the small ones; ``p = 2``, cost in proportion to the number of
-sites, when a group has one timed size).  A group with no timed sample borrows the pooled
+with none done yet is charged by :class:`CostModel`: beyond the largest timed size by the
+growth of a start-up cost plus a power law, ``a + b L^p``, fitted to the per-size means (a
+plain power law over all sizes would be flattened by the start-up cost of the small ones), or
+with fewer than four timed sizes the power law through the two largest; ``p = 2``, cost in
+proportion to the number of sites, when a group has one timed size.  A group with no timed sample borrows the pooled
 timings of the store's other groups.  Wall times are those the workers measured, so they carry
 the load of the machine at the time.
 """
@@ -23,17 +24,26 @@ import pandas as pd
 DEFAULT_EXPONENT = 2.0
 
 
+#: timed sizes needed to fit the start-up cost and the power law together
+SIZES_FOR_OVERHEAD = 4
+
+
 @dataclass(frozen=True)
 class CostModel:
     """Wall seconds of one sample of a group against its size L: the mean of the done samples
-    at a timed size, log-log interpolation between timed sizes, and beyond the largest
-    (smallest) timed size the power law through the two largest (smallest) ones."""
+    at a timed size, log-log interpolation between timed sizes; beyond the largest timed size
+    the growth of ``a + b L^p`` (a fixed start-up cost plus a power law, fitted in log space to
+    the per-size means) when four or more sizes are timed, else the power law through the two
+    largest; below the smallest, the power law through the two smallest."""
 
-    timed: dict[int, float]     # size -> mean wall seconds of its done samples
+    timed: dict[int, float]                       # size -> mean wall seconds of its samples
+    overhead_law: tuple[float, float, float] | None = None   # (a, b, p) of a + b L^p
 
     @property
     def exponent(self) -> float:
         """p of the extrapolation to larger sizes (2 when one size is timed)."""
+        if self.overhead_law is not None:
+            return self.overhead_law[2]
         return self._slope(sorted(self.timed)[-2:])
 
     @property
@@ -50,6 +60,10 @@ class CostModel:
         sizes = sorted(self.timed)
         if size in self.timed:
             return self.timed[size]
+        if size > sizes[-1] and self.overhead_law is not None:
+            a, b, p = self.overhead_law
+            top = sizes[-1]
+            return self.timed[top] * (a + b * size ** p) / (a + b * top ** p)
         if size > sizes[-1]:
             pair, ref = sizes[-2:], sizes[-1]
         elif size < sizes[0]:
@@ -67,7 +81,31 @@ class CostModel:
         df = df[np.isfinite(df.wall) & (df.wall > 0)]
         if df.empty:
             return None
-        return cls({int(k): float(v) for k, v in df.groupby("size").wall.mean().items()})
+        timed = {int(k): float(v) for k, v in df.groupby("size").wall.mean().items()}
+        law = _overhead_law(timed) if len(timed) >= SIZES_FOR_OVERHEAD else None
+        return cls(timed, law)
+
+
+def _overhead_law(timed: dict[int, float]) -> tuple[float, float, float] | None:
+    """(a, b, p) of a + b L^p (a, b >= 0, 0.5 <= p <= 4) fitted to log of the per-size means;
+    None if the fit fails."""
+    from scipy.optimize import least_squares
+
+    L = np.array(sorted(timed), float)
+    y = np.array([timed[int(k)] for k in L])
+
+    def residual(x):
+        a, logb, p = x
+        return np.log(a + np.exp(logb) * L ** p) - np.log(y)
+
+    p0 = math.log(y[-1] / y[-2]) / math.log(L[-1] / L[-2])
+    p0 = min(max(p0, 0.6), 3.9)
+    start = (0.5 * y[0], math.log(0.5 * y[-1] / L[-1] ** p0), p0)
+    fit = least_squares(residual, start, bounds=([0.0, -np.inf, 0.5], [np.inf, np.inf, 4.0]))
+    if not fit.success:
+        return None
+    a, logb, p = fit.x
+    return float(a), float(math.exp(logb)), float(p)
 
 
 @dataclass(frozen=True)
@@ -97,8 +135,8 @@ class Estimate:
         if workers:
             line += f", about {_duration(self.wall_seconds(workers))} on {workers} workers"
         p = ", ".join(f"{e:.2g}" for e in self.exponents) or f"{DEFAULT_EXPONENT:g} (assumed)"
-        return (f"{line} (from the done samples' wall times; sizes not yet timed scaled as "
-                f"L^p, p = {p})")
+        return (f"{line} (from the done samples' wall times; larger sizes not yet timed "
+                f"charged as start-up + L^p, p = {p})")
 
 
 def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
