@@ -333,3 +333,55 @@ def test_dem_biaxial_backend_cuda_on_the_command_line(tmp_path, capsys, monkeypa
                        tmp_path / "x.h5")
     assert code != 0 and err.strip().startswith("error: --backend: backend 'cuda': no CUDA")
     assert "\n" not in err.strip()
+
+
+# ---- one large sample on the whole device: a kernel per phase -----------------------------
+def test_the_kernel_per_phase_step_follows_the_cpu_engine_and_repeats_its_bits(small,
+                                                                               monkeypatch):
+    """A lone sample at or above MULTI_BLOCK_N grains runs a kernel per phase over the grid
+    (here N = 36 with the threshold lowered, blocks of 8 grains: 5 blocks): with a small skin
+    the list is rebuilt inside the run (springs carried); positions, springs and stress agree
+    with the CPU engine (1e-9 relative, 1e-12), the contact set is the same, and a second run
+    gives the same bits."""
+    from sizeeffect.dem.gpu import runner
+    monkeypatch.setattr(runner, "MULTI_BLOCK_N", 32)
+    base = small.copy()
+    base.control = dem.CellControl.biaxial(axial_strain_rate=0.5, lateral_stress=1.0)
+    base.skin = 0.004
+    base.state.contacts.valid = False
+    assert isinstance(runner.device_batch([_on_gpu(base)], THREADS), runner.DeviceSample)
+    cpu = base.copy()
+    rc = cpu.run(12)
+    runs = [_on_gpu(base), _on_gpu(base)]
+    stats = [r.run(12) for r in runs]
+    assert rc.rebuilds >= 2 and all(s.rebuilds == rc.rebuilds for s in stats)  # one forced
+    a, b = cpu.state, runs[0].state
+    scale = np.abs(a.positions).max()
+    assert np.abs(b.positions - a.positions).max() <= 1e-9 * scale
+    assert _contact_set(b) == _contact_set(a) and a.contacts.spring.any()
+    assert np.abs(b.contacts.spring - a.contacts.spring).max() <= \
+        1e-9 * np.abs(a.contacts.spring).max()
+    assert np.abs(b.stress - a.stress).max() <= 1e-12 and np.array_equal(b.h, a.h)
+    assert b.step == a.step and b.time == a.time
+    for name in ("s", "v", "omega", "force", "torque", "h", "rate", "stress"):
+        assert np.array_equal(getattr(runs[1].state, name), getattr(b, name)), name
+    assert np.array_equal(runs[1].state.contacts.spring, b.contacts.spring)
+
+
+def test_a_biaxial_test_of_a_large_sample_runs_kernel_per_phase(small, monkeypatch):
+    """The device test of a lone sample above MULTI_BLOCK_N (lowered here) samples its
+    stress in the per-phase step: its row equals the CPU test's to round-off."""
+    from sizeeffect.dem.gpu import runner
+    monkeypatch.setattr(runner, "MULTI_BLOCK_N", 32)
+    from sizeeffect.dem.gpu import grid
+    launches = []
+    real = grid.advance
+    monkeypatch.setattr(grid, "advance", lambda *a: launches.append(a[4]) or real(*a))
+    cpu = _test_on(small, "cpu", max_strain=0.0007)
+    dev = _test_on(small, "cuda", max_strain=0.0007)
+    assert cpu.run() == dev.run() == "done"
+    assert sum(launches) == 20 and len(dev.rows["q"]) == len(cpu.rows["q"]) == 2
+    for c in ("step", "time", "z", "z_star", "axial_strain"):
+        assert dev.rows[c] == cpu.rows[c], c
+    assert abs(dev.rows["q"][-1] - cpu.rows["q"][-1]) <= 1e-9
+    assert dev.acc[2] == 0.0 and dev.summary()["strength"] == dev.rows["q"][-1]

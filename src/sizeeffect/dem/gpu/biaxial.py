@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from ..biaxial import CURVE_COLUMNS, record_row
-from .runner import DeviceBatch, own_slots
+from .runner import device_batch, own_slots
 
 
 def _advance_clock(clock: np.ndarray, steps: int, sample_steps: int, dt: float) -> None:
@@ -53,7 +53,7 @@ def advance_tests(tests, max_rows: int | None = None, max_steps: int | None = No
         t.sim.check_runnable()
     nb = len(run)
     specs = [t._spec() for t in run]
-    batch = DeviceBatch([t.sim for t in run], threads=threads)
+    batch = device_batch([t.sim for t in run], threads=threads)
     batch.set_sampling([sp.sample_steps for sp in specs], np.array([t.acc for t in run]))
     clocks = [np.array([float(t.sim.state.step), t.sim.state.time]) for t in run]
     peaks = [t.peak_array() for t in run]

@@ -27,6 +27,10 @@ SIM_THREADS = 8
 MAX_NEIGHBORS = 32
 #: steps per launch: status and overlap come back to the host this often
 CHUNK_STEPS = 2000
+#: a lone sample of at least this many grains runs on the whole device, a kernel per phase
+#: (:class:`DeviceSample`); below, one thread block (one streaming multiprocessor) holds it.
+#: A design choice (128 blocks of 128 grains ~ the 132 SMs of an H100), not a measured one
+MULTI_BLOCK_N = 16384
 
 
 def _rows_from_contacts(c: ContactList, n: int, m: int):
@@ -311,10 +315,44 @@ class DeviceBatch:
             st.forces_valid = True
 
 
+class DeviceSample(DeviceBatch):
+    """One sample on the whole device: every step a sequence of launches over the grid, a
+    kernel per phase (:mod:`.grid`); the rest (upload, download, test sampling, record rows)
+    is :class:`DeviceBatch`'s.  The bits are those of every run of it (fixed-order sums, set
+    by N and ``threads``), not those of the one-block kernel."""
+
+    def __init__(self, sim, threads: int | None = None, max_neighbors: int = MAX_NEIGHBORS):
+        super().__init__([sim], threads, max_neighbors)
+        from . import grid as G
+        self.grid = G
+        n = sim.state.n
+        blocks = (n + self.threads - 1) // self.threads
+        cuda = self.cuda
+        self.dev["ctl"] = cuda.to_device(np.zeros(G.N_CTL))
+        self.dev["part"] = cuda.to_device(np.zeros((blocks, K.NRED)))
+        self.dev["tot"] = cuda.to_device(np.zeros(K.NRED))
+        self.dev["area_len"] = cuda.to_device(np.zeros(2))
+
+    def _launch(self, nsteps, do_init: bool, rebuild_now: bool) -> np.ndarray:
+        k = int(np.broadcast_to(np.asarray(nsteps, np.int64), (1,))[0])
+        self.grid.advance(self.dev, self.sims[0].state.n, self.threads,
+                          float(self.host["num"][0, K.NUM_DT]), k, do_init, rebuild_now)
+        return self.dev["info"].copy_to_host()
+
+
+def device_batch(sims, threads: int | None = None):
+    """The device holder for ``sims``: a :class:`DeviceSample` for one sample of at least
+    :data:`MULTI_BLOCK_N` grains, else a :class:`DeviceBatch`."""
+    sims = list(sims)
+    if len(sims) == 1 and sims[0].state.n >= MULTI_BLOCK_N:
+        return DeviceSample(sims[0], threads)
+    return DeviceBatch(sims, threads)
+
+
 def run_simulation(sim, nsteps: int):
     """:meth:`Simulation.run` on the device: upload, advance, download."""
     from ..integrate import RunStats
-    batch = DeviceBatch([sim], threads=sim.gpu_threads)
+    batch = device_batch([sim], threads=sim.gpu_threads)
     done, rebuilds, wall = batch.run(nsteps)
     batch.download([done])
     return RunStats(steps=done, rebuilds=rebuilds, wall_s=wall)
@@ -322,8 +360,9 @@ def run_simulation(sim, nsteps: int):
 
 def run_batch(sims, nsteps: int, threads: int | None = None):
     """Advance several simulations ``nsteps`` steps in one launch per chunk (batched mode);
-    their states are written back.  Returns (steps, rebuilds, wall seconds)."""
-    batch = DeviceBatch(sims, threads=threads)
+    their states are written back.  Returns (steps, rebuilds, wall seconds).  A lone
+    sample of :data:`MULTI_BLOCK_N` grains or more runs on the whole device."""
+    batch = device_batch(sims, threads=threads)
     done, rebuilds, wall = batch.run(nsteps)
     batch.download([done] * len(batch.sims))
     return done, rebuilds, wall
