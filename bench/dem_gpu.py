@@ -2,20 +2,23 @@
 
     PYTHONPATH=src python bench/dem_gpu.py [--tiny] [--budget-s 420]
 
-1. agreement with the CPU engine: the standard dense packing (N = 4096), 1000 steps of a
-   biaxial-like run (mu = 1, axial strain rate, lateral stress held) on both; max position
-   difference relative to the cell, the same contact set, stress difference;
+1. agreement with the CPU engine: the standard dense packing (N = 4096, one thread block),
+   1000 steps of a biaxial-like run (mu = 1, axial strain rate, lateral stress held) on
+   both, and N = 44 944 (kernel per phase, :mod:`sizeeffect.dem.gpu.grid`) over 500 steps;
+   max position difference relative to the cell, the same contact set, stress difference;
 2. particle-steps/s at N = 4096, 44 944 (53^2 packing tiled 4 x 4) and 179 776 (tiled
-   8 x 8) on the device and with the CPU engine on all the machine's cores, same script;
+   8 x 8) on the device (N >= 16 384: kernel per phase) and with the CPU engine on all the
+   machine's cores, same script;
 3. a batched run of 64 samples at L = 20 (N = 400 each, 64 packings prepared in parallel on
    the CPU), particle-steps/s over the batch;
 4. biaxial tests on the device: 64 HC samples at L = 20 (prepared in parallel on the CPU),
    their tests (I = 5e-5, to 0.2 % axial strain) run together (``dem.gpu.biaxial.run_tests``,
    as ``campaign run --gpu`` runs them), sample 0's test also on the CPU: largest q and
    strain differences of its rows, the same steps and rows, particle-steps/s of the batch;
-5. the HC L = 212 biaxial test to 3 % strain: reported as skipped (one thread block a sample
-   puts N = 45 000 on one streaming multiprocessor, and an HC preparation at L = 212 is CPU
-   work of hours; see docs/PERFORMANCE.md).
+5. the HC L = 212 biaxial test to 3 % strain: reported as skipped: it needs a prepared HC
+   sample at L = 212, hours of CPU work (the preparation runs on the CPU; see
+   docs/PERFORMANCE.md), and ~1e6 steps of N = 44 944, i.e. 4.5e10 particle-steps: at the
+   issue's 5e8 goal 90 s, at anything under 1e8 more than this check's minutes.
 
 Each device measurement runs whole launches until ``--measure-s`` seconds have passed
 (after a warm-up launch that compiles the kernel).  ``--tiny``: numba-cuda's simulator
@@ -70,8 +73,8 @@ def timed(run: dem.Simulation, chunk: int, seconds: float) -> tuple[float, int]:
     """particle-steps/s of ``run`` over whole calls of ``chunk`` steps until ``seconds``
     (on the device the state stays resident between calls: one launch a call)."""
     if run.backend == "cuda":
-        from sizeeffect.dem.gpu.runner import DeviceBatch
-        batch = DeviceBatch([run], threads=run.gpu_threads)
+        from sizeeffect.dem.gpu.runner import device_batch
+        batch = device_batch([run], threads=run.gpu_threads)
         advance = lambda k: batch.run(k)[0]        # noqa: E731
     else:
         advance = lambda k: run.run(k).steps       # noqa: E731
@@ -85,6 +88,11 @@ def timed(run: dem.Simulation, chunk: int, seconds: float) -> tuple[float, int]:
             return run.state.n * steps / wall, steps
 
 
+def _path(n: int) -> str:
+    from sizeeffect.dem.gpu import runner
+    return "kernel per phase" if n >= runner.MULTI_BLOCK_N else "one block"
+
+
 def agreement(pack: dem.Simulation, steps: int):
     cpu = biaxial_run(pack, "cpu")
     dev = biaxial_run(pack, "cuda")
@@ -96,7 +104,8 @@ def agreement(pack: dem.Simulation, steps: int):
     same = (np.array_equal(a.contacts.i, b.contacts.i)
             and np.array_equal(a.contacts.j, b.contacts.j))
     dstress = float(np.abs(a.stress - b.stress).max())
-    emit(check="agreement", n=a.n, steps=steps, max_rel_position=dpos, same_contacts=same,
+    emit(check="agreement", n=a.n, path=_path(a.n), steps=steps, max_rel_position=dpos,
+         same_contacts=same,
          max_stress_diff=dstress, rebuilds_cpu=rc.rebuilds, rebuilds_gpu=rd.rebuilds,
          ok=bool(same and dpos < 1e-9), wall_s=round(time.perf_counter() - t0, 2))
 
@@ -107,7 +116,8 @@ def throughput(packs, chunk: int, seconds: float, cores: int):
         dev = biaxial_run(pack, "cuda")
         cpu_ps, cpu_steps = timed(cpu, chunk, seconds)
         gpu_ps, gpu_steps = timed(dev, chunk, seconds)
-        emit(check="throughput", n=pack.state.n, gpu_particle_steps_per_s=gpu_ps,
+        emit(check="throughput", n=pack.state.n, path=_path(pack.state.n),
+             gpu_particle_steps_per_s=gpu_ps,
              cpu_particle_steps_per_s=cpu_ps, cpu_threads=cores, ratio=gpu_ps / cpu_ps,
              gpu_steps=gpu_steps, cpu_steps=cpu_steps)
 
@@ -210,8 +220,11 @@ def main(argv=None):
     seconds = args.measure_s if args.measure_s is not None else (0.0 if TINY else 8.0)
     t0 = time.perf_counter()
     if TINY:
+        from sizeeffect.dem.gpu import runner
+        runner.MULTI_BLOCK_N = 100          # N = 144 takes the kernel-per-phase path here
         pack = dense_packing(36)
         agreement(pack, 10)
+        agreement(tiled(pack, 2), 5)
         throughput([pack, tiled(pack, 2)], 5, seconds, cores)
         batched(36, 3, 5, seconds, cores)
         biaxial_tests(6, 2, dict(inertial_number=0.05, max_strain=0.0015,
@@ -220,13 +233,14 @@ def main(argv=None):
         pack = dense_packing(4096)
         agreement(pack, 1000)
         small = dense_packing(2809)
+        agreement(tiled(small, 4), 500)
         throughput([pack, tiled(small, 4), tiled(small, 8)], 200, seconds, cores)
         batched(400, 64, 1000, seconds, cores)
         biaxial_tests(20, 64, dict(inertial_number=5e-5, max_strain=0.002), cores)
     emit(check="hc212_biaxial", skipped=True,
-         reason="one thread block a sample: N = 44 944 would run on one streaming "
-                "multiprocessor (no multi-block step is written), and an HC L = 212 "
-                "preparation is hours of CPU work; not part of this check")
+         reason="needs an HC L = 212 sample, whose preparation runs on the CPU for hours "
+                "(no device preparation is written); its test (~1e6 steps at N = 44 944, "
+                "kernel per phase) would take 90 s at 5e8 particle-steps/s")
     emit(check="total", wall_s=round(time.perf_counter() - t0, 1))
 
 
