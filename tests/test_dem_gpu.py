@@ -385,3 +385,25 @@ def test_a_biaxial_test_of_a_large_sample_runs_kernel_per_phase(small, monkeypat
         assert dev.rows[c] == cpu.rows[c], c
     assert abs(dev.rows["q"][-1] - cpu.rows["q"][-1]) <= 1e-9
     assert dev.acc[2] == 0.0 and dev.summary()["strength"] == dev.rows["q"][-1]
+
+
+def test_a_compression_stage_of_the_preparation_runs_on_the_device(small, monkeypatch):
+    """prepare(..., backend="cuda") hands every run to the device: an isotropic compression
+    stage (equilibrate, loose tolerances) on a device simulation meets its criteria with
+    the CPU engine's loop disabled, and checks the state on the host between runs."""
+    from sizeeffect.dem import integrate, prepare
+    monkeypatch.setattr(integrate, "integrate", lambda *a: (_ for _ in ()).throw(
+        AssertionError("the CPU engine ran")))
+    sim = _on_gpu(small)
+    params = prepare.PrepParams(check_every=10, stress_tol=0.05, kinetic_tol=1e-3,
+                                force_tol=0.5, rate_tol=1e-2)
+    log = []
+    rep = prepare.equilibrate(sim, params, 1.0, log)
+    assert log[-1]["stage"] == "compress" and log[-1]["steps"] >= 10
+    assert rep["stress_error"] < 0.05 and sim.state.step == small.state.step + log[-1]["steps"]
+    assert sim.backend == "cuda"
+    seen = []
+    monkeypatch.setattr(prepare, "mix", lambda sim, *a: seen.append(sim.backend))
+    monkeypatch.setattr(prepare, "equilibrate", lambda sim, *a, **k: seen.append(sim.backend))
+    hc, _ = prepare.prepare_hc(6, 1, backend="cuda")
+    assert seen == ["cuda", "cuda"] and hc.backend == "cuda"

@@ -18,6 +18,16 @@ _PREP = PrepParams()
 _BIAX = BiaxialParams()
 
 
+def _require_backend(backend: str) -> None:
+    """InputError naming --backend unless the backend "cuda" can run here."""
+    if backend == "cuda":
+        from .gpu import require
+        try:
+            require()
+        except InputError as exc:
+            raise exc.for_option("--backend") from None
+
+
 def _emit(scalars: dict, json_p: Path | None) -> None:
     if json_p is not None:
         write_json(json_p, scalars)
@@ -60,8 +70,12 @@ def dem():
               help="PNG of the packing with its force chains.")
 @click.option("--vtk", "vtk_out", type=click.Path(dir_okay=False),
               help="VTK snapshot stem: STEM_particles.vtk and STEM_contacts.vtk.")
+@click.option("--backend", default="cpu", show_default=True,
+              type=click.Choice(["cpu", "cuda"]),
+              help="Where the runs go: cpu, or cuda (an NVIDIA GPU with numba-cuda; the "
+                   "sample then equals a CPU one only statistically).")
 def prepare(protocol, size, seed, out, json_out, stiffness, damping, shaking_steps,
-            gas_speed, compression_rate, dt_fraction, plot_out, vtk_out):
+            gas_speed, compression_rate, dt_fraction, plot_out, vtk_out, backend):
     """Prepare one sample at isotropic stress sigma3 in equilibrium.
 
     Prints (or writes with --json) {"phi", "z_star", "rattler_fraction", "n_grains",
@@ -70,6 +84,7 @@ def prepare(protocol, size, seed, out, json_out, stiffness, damping, shaking_ste
     from .biaxial import save_sample
     from .prepare import check_protocol, check_size
     from .prepare import prepare as run_prepare
+    _require_backend(backend)
     protocol = check_protocol(protocol)
     check_size(size)
     if seed < 0:
@@ -83,7 +98,7 @@ def prepare(protocol, size, seed, out, json_out, stiffness, damping, shaking_ste
                         dt_fraction=dt_fraction)
     import time
     t0 = time.perf_counter()
-    sim, summary, log = run_prepare(protocol, size, seed, params)
+    sim, summary, log = run_prepare(protocol, size, seed, params, backend=backend)
     summary["seed"] = seed
     summary["wall_s"] = time.perf_counter() - t0
     save_sample(out_p, sim, summary, log, params.as_dict())
@@ -180,12 +195,7 @@ def biaxial(sample, inertial_number, max_strain, softening_drop, softening_strai
     each record row's data comes back to the host.
     """
     from .biaxial import BiaxialTest, load_sample
-    if backend == "cuda":
-        from .gpu import require
-        try:
-            require()
-        except InputError as exc:
-            raise exc.for_option("--backend") from None
+    _require_backend(backend)
     if max_steps is not None and max_steps < 1:
         raise InputError(f"option '--max-steps': expected a positive integer, got {max_steps}")
     if not (checkpoint_minutes >= 0):

@@ -288,8 +288,10 @@ def seed_streams(seed) -> tuple[np.random.Generator, ...]:
         entropy=ss.entropy, spawn_key=tuple(ss.spawn_key) + (k,))) for k in range(3))
 
 
-def prepare_hc(size: int, seed, params: PrepParams | None = None, progress=None):
-    """Stages 1-3 (the HC protocol): returns ``(sim, log)``."""
+def prepare_hc(size: int, seed, params: PrepParams | None = None, progress=None,
+               backend: str = "cpu"):
+    """Stages 1-3 (the HC protocol): returns ``(sim, log)``; ``backend``: where its runs go
+    (:class:`~.integrate.Simulation`)."""
     size = check_size(size)
     params = PrepParams() if params is None else params
     r_lattice, r_mix, _ = seed_streams(seed)
@@ -297,7 +299,7 @@ def prepare_hc(size: int, seed, params: PrepParams | None = None, progress=None)
     st = lattice_state(size, r_lattice)
     law = ContactLaw(k_n=params.stiffness, zeta=0.0, mu=0.0)
     dt = params.dt_fraction * math.sqrt(st.mass.min() / params.stiffness)
-    sim = Simulation(st, law, CellControl.fixed(), dt=dt)
+    sim = Simulation(st, law, CellControl.fixed(), dt=dt, backend=backend)
     log.append({"stage": "lattice", "n_grains": st.n, "lx": float(size), "ly": float(size)})
     mix(sim, params, r_mix, log)
     equilibrate(sim, params, 0.0, log, progress=_stage_progress(progress, "compress HC"))
@@ -331,7 +333,7 @@ def _stage_progress(progress, name):
 
 
 def prepare(protocol: str, size: int, seed, params: PrepParams | None = None,
-            progress=None):
+            progress=None, backend: str = "cpu"):
     """Build one sample: returns ``(sim, summary, log)``.
 
     ``sim``: the :class:`~.integrate.Simulation` in equilibrium at sigma3 = 1 (law mu of the
@@ -341,11 +343,15 @@ def prepare(protocol: str, size: int, seed, params: PrepParams | None = None,
     ``sigma_yy`` (compression positive), ``kinetic_energy``, ``unbalanced_force``,
     ``steps``.  ``log``: one dict per stage.  ``progress(stage, steps, report)`` is called
     during the compressions.  LC1 and LC2 of a seed start from the HC sample of that seed.
+    ``backend`` "cuda": every run of the stages on the GPU (the state comes back to the host
+    between runs for the checks: every 200 mixing steps, every ``check_every`` compression
+    steps); the sample then agrees with the CPU's only statistically (the gases amplify
+    round-off), and ``sim`` keeps the backend.
     """
     protocol = check_protocol(protocol)
     size = check_size(size)
     params = PrepParams() if params is None else params
-    sim, log = prepare_hc(size, seed, params, progress)
+    sim, log = prepare_hc(size, seed, params, progress, backend)
     if protocol != "HC":
         continue_lc(sim, protocol, seed, log, params, progress)
     return sim, summarize(sim, protocol, size, log), log
