@@ -15,10 +15,11 @@
    their tests (I = 5e-5, to 0.2 % axial strain) run together (``dem.gpu.biaxial.run_tests``,
    as ``campaign run --gpu`` runs them), sample 0's test also on the CPU: largest q and
    strain differences of its rows, the same steps and rows, particle-steps/s of the batch;
-5. the HC L = 212 biaxial test to 3 % strain: reported as skipped: it needs a prepared HC
-   sample at L = 212, hours of CPU work (the preparation runs on the CPU; see
-   docs/PERFORMANCE.md), and ~1e6 steps of N = 44 944, i.e. 4.5e10 particle-steps: at the
-   issue's 5e8 goal 90 s, at anything under 1e8 more than this check's minutes.
+5. the HC L = 212 biaxial test to 3 % strain at I = 5e-5 (N = 44 944, kernel per phase),
+   prepared on the device too (``prepare(..., backend="cuda")``: every run of the stages on
+   the GPU, the equilibrium checks on the host), within ``--hc212-s`` seconds (default 150;
+   0 skips it): prints how far it got (stage and steps of the preparation, or the axial
+   strain and peak q of the test) when the budget ends first.
 
 Each device measurement runs whole launches until ``--measure-s`` seconds have passed
 (after a warm-up launch that compiles the kernel).  ``--tiny``: numba-cuda's simulator
@@ -204,11 +205,53 @@ def biaxial_tests(size: int, count: int, params: dict, cores: int):
          prepare_s=round(prep, 1), ok=bool(same and dq is not None and dq < 1e-6))
 
 
+class _OutOfTime(Exception):
+    pass
+
+
+def hc_test(size: int, budget_s: float, prep, biax: dict, chunk: int):
+    """An HC sample at ``size`` prepared on the device, then its test, within ``budget_s``."""
+    from sizeeffect.dem.biaxial import BiaxialParams, BiaxialTest
+    from sizeeffect.dem.prepare import prepare
+    t0 = time.perf_counter()
+    where = {}
+
+    def watch(stage, steps, report):
+        where.update(stage=stage, steps=steps)
+        if time.perf_counter() - t0 > budget_s:
+            raise _OutOfTime
+
+    base = dict(check="hc212_biaxial", size=size, n=size * size, budget_s=budget_s,
+                test_params=biax)
+    try:
+        sim, summary, log = prepare("HC", size, 1, prep, progress=watch, backend="cuda")
+    except _OutOfTime:
+        emit(**base, finished=False, stopped_in="preparation on the device", **where,
+             wall_s=round(time.perf_counter() - t0, 1))
+        return
+    prep_s = time.perf_counter() - t0
+    test = BiaxialTest.start(sim, BiaxialParams(**biax), summary)
+    t1 = time.perf_counter()
+    while test.status == "running" and time.perf_counter() - t0 < budget_s:
+        test.run(max_steps=chunk)
+    s = test.summary()
+    test_s = time.perf_counter() - t1
+    emit(**base, finished=test.status == "done", prep_steps=summary["steps"],
+         prep_s=round(prep_s, 1), phi=summary["phi"], z_star=summary["z_star"],
+         test_steps=s["steps"], axial_strain=s["final_axial_strain"], strength=s["strength"],
+         strain_at_peak=s["strain_at_peak"], stop_reason=s["stop_reason"],
+         test_s=round(test_s, 1),
+         test_particle_steps_per_s=s["steps"] * s["n_grains"] / max(test_s, 1e-9))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tiny", action="store_true", help="simulator, tiny sizes")
     ap.add_argument("--measure-s", type=float, default=None,
                     help="seconds per throughput measurement (default 8, tiny 0)")
+    ap.add_argument("--hc212-s", type=float, default=None,
+                    help="seconds for the HC L = 212 preparation and test on the device "
+                         "(default 150, tiny 20: L = 6 with loose tolerances; 0: skip)")
     args = ap.parse_args(argv)
     from numba import cuda
     gpu.require()
@@ -237,10 +280,19 @@ def main(argv=None):
         throughput([pack, tiled(small, 4), tiled(small, 8)], 200, seconds, cores)
         batched(400, 64, 1000, seconds, cores)
         biaxial_tests(20, 64, dict(inertial_number=5e-5, max_strain=0.002), cores)
-    emit(check="hc212_biaxial", skipped=True,
-         reason="needs an HC L = 212 sample, whose preparation runs on the CPU for hours "
-                "(no device preparation is written); its test (~1e6 steps at N = 44 944, "
-                "kernel per phase) would take 90 s at 5e8 particle-steps/s")
+    budget = args.hc212_s if args.hc212_s is not None else (20.0 if TINY else 150.0)
+    if budget <= 0:
+        emit(check="hc212_biaxial", skipped=True, reason="--hc212-s 0")
+    elif TINY:
+        from sizeeffect.dem.prepare import PrepParams
+        loose = PrepParams(dt_fraction=0.2, gas_speed=0.3, check_every=100, stress_tol=0.02,
+                           kinetic_tol=1e-4, force_tol=0.05, rate_tol=1e-3,
+                           compression_rate=0.05)
+        hc_test(6, budget, loose, dict(inertial_number=0.05, max_strain=0.0015), 20)
+    else:
+        from sizeeffect.dem.prepare import PrepParams
+        hc_test(212, budget, PrepParams(), dict(inertial_number=5e-5, max_strain=0.03,
+                                                softening_drop=0.0), 20000)
     emit(check="total", wall_s=round(time.perf_counter() - t0, 1))
 
 

@@ -403,7 +403,7 @@ def test_a_compression_stage_of_the_preparation_runs_on_the_device(small, monkey
     assert rep["stress_error"] < 0.05 and sim.state.step == small.state.step + log[-1]["steps"]
     assert sim.backend == "cuda"
     seen = []
-    monkeypatch.setattr(prepare, "mix", lambda sim, *a: seen.append(sim.backend))
+    monkeypatch.setattr(prepare, "mix", lambda sim, *a, **k: seen.append(sim.backend))
     monkeypatch.setattr(prepare, "equilibrate", lambda sim, *a, **k: seen.append(sim.backend))
     hc, _ = prepare.prepare_hc(6, 1, backend="cuda")
     assert seen == ["cuda", "cuda"] and hc.backend == "cuda"

@@ -154,8 +154,9 @@ def _min_image_step(s_new, s_old):
 
 
 def mix(sim: Simulation, params: PrepParams, rng: np.random.Generator, log: list,
-        max_steps: int | None = None) -> None:
-    """Stage 2: elastic frictionless gas at fixed volume until disordered, then rest."""
+        max_steps: int | None = None, progress=None) -> None:
+    """Stage 2: elastic frictionless gas at fixed volume until disordered, then rest;
+    ``progress(steps, {"rms_displacement", "lattice_order"})`` after every chunk."""
     st = sim.state
     sim.law = ContactLaw(k_n=params.stiffness, zeta=0.0, mu=0.0)
     sim.control = CellControl.fixed()
@@ -171,6 +172,8 @@ def mix(sim: Simulation, params: PrepParams, rng: np.random.Generator, log: list
         disp += _min_image_step(st.s, s_old) * st.lengths[None, :]
         rms = float(np.sqrt(np.mean(np.sum(disp ** 2, axis=1))))
         order = lattice_order(st)
+        if progress is not None:
+            progress(steps, {"rms_displacement": rms, "lattice_order": order})
         if rms >= params.mix_distance and order < 5.0 / st.n:
             break
         if steps >= limit:
@@ -301,7 +304,7 @@ def prepare_hc(size: int, seed, params: PrepParams | None = None, progress=None,
     dt = params.dt_fraction * math.sqrt(st.mass.min() / params.stiffness)
     sim = Simulation(st, law, CellControl.fixed(), dt=dt, backend=backend)
     log.append({"stage": "lattice", "n_grains": st.n, "lx": float(size), "ly": float(size)})
-    mix(sim, params, r_mix, log)
+    mix(sim, params, r_mix, log, progress=_stage_progress(progress, "mix"))
     equilibrate(sim, params, 0.0, log, progress=_stage_progress(progress, "compress HC"))
     return sim, log
 
@@ -342,7 +345,8 @@ def prepare(protocol: str, size: int, seed, params: PrepParams | None = None,
     friction, < 3 without, removed repeatedly), ``z`` (all grains), ``sigma_xx``,
     ``sigma_yy`` (compression positive), ``kinetic_energy``, ``unbalanced_force``,
     ``steps``.  ``log``: one dict per stage.  ``progress(stage, steps, report)`` is called
-    during the compressions.  LC1 and LC2 of a seed start from the HC sample of that seed.
+    during the mixing (report: rms displacement, lattice order) and the compressions (the
+    equilibrium report).  LC1 and LC2 of a seed start from the HC sample of that seed.
     ``backend`` "cuda": every run of the stages on the GPU (the state comes back to the host
     between runs for the checks: every 200 mixing steps, every ``check_every`` compression
     steps); the sample then agrees with the CPU's only statistically (the gases amplify
