@@ -64,16 +64,19 @@ def batched(size, seed, m=5.0, batch_log="", fail=""):
     return weakest_link(size, seed, m=m)
 
 
-def simulate_batch(size, seeds, m=5.0, batch_log="", fail=""):
-    """The batch of :func:`batched`: appends "size: i,j,..." (the sample indices) to the
-    file ``batch_log``; a failing sample's entry is its exception."""
+def _batched_one(job):
+    size, seed, m, fail = job
+    try:
+        return batched(size, seed, m=m, fail=fail)
+    except RuntimeError as exc:
+        return exc
+
+
+def simulate_batch(size, seeds, pool_map, m=5.0, batch_log="", fail=""):
+    """The batch of :func:`batched` (its samples through ``pool_map``, as the DEM maps its
+    preparations): appends "size: i,j,..." (the sample indices) to the file ``batch_log``;
+    a failing sample's entry is its exception."""
     if batch_log:
         with open(batch_log, "a") as f:
             f.write(f"{size}: {','.join(str(s.entropy[2]) for s in seeds)}\n")
-    out = []
-    for seed in seeds:
-        try:
-            out.append(batched(size, seed, m=m, fail=fail))
-        except RuntimeError as exc:
-            out.append(exc)
-    return out
+    return pool_map(_batched_one, [(size, seed, m, fail) for seed in seeds])

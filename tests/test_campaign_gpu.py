@@ -32,8 +32,10 @@ def _config(model=BATCHED, **over):
 def test_gpu_batches_per_size_with_seeds_failures_retries_and_resume(tmp_path):
     log = tmp_path / "batches.txt"
     params = {"m": 4.0, "batch_log": str(log), "fail": "1"}
-    summary = run_campaign(_config(params=params), tmp_path / "st", gpu=True, progress=False)
-    assert summary.executor == "gpu" and summary.done == 4 and summary.failed == 2
+    summary = run_campaign(_config(params=params), tmp_path / "st", gpu=True, workers=2,
+                           progress=False)
+    assert summary.executor == "gpu (preparing on local:2)"
+    assert summary.done == 4 and summary.failed == 2
     # one batch per size with every pending sample, then the retry of the failed one
     assert log.read_text().splitlines() == ["8: 0,1,2", "4: 0,1,2", "8: 1", "4: 1"]
     frame = export_frame(tmp_path / "st", include_failed=True)
@@ -67,8 +69,9 @@ def test_gpu_errors_are_one_line_naming_gpu(tmp_path, capsys, monkeypatch):
     toml.write_text('model = "damage"\nsizes = [8]\nsamples = 1\nseed = 1\n')
     err = _one_line(["campaign", "run", toml, "--store", tmp_path / "a", "--gpu"], capsys)
     assert err.startswith("error: --gpu: model 'damage' has no GPU batch")
-    with pytest.raises(InputError, match="gpu excludes workers"):
-        run_campaign(_config(), tmp_path / "b", gpu=True, workers=2, progress=False)
+    with pytest.raises(InputError, match="gpu excludes scheduler"):
+        run_campaign(_config(), tmp_path / "b", gpu=True, scheduler="tcp://127.0.0.1:1",
+                     progress=False)
     from numba import cuda
     monkeypatch.setattr(cuda, "is_available", lambda: False)
     toml.write_text(f'model = "{BATCHED}"\nsizes = [4]\nsamples = 1\nseed = 1\n')
@@ -86,9 +89,9 @@ def test_a_tiny_dem_campaign_on_the_gpu_stores_the_cpu_strengths(tmp_path):
                        "record_strain": 1e-3})
     cpu = run_campaign(parse_config(cfg, "dem.toml"), tmp_path / "cpu", workers=1,
                        progress=False)
-    dev = run_campaign(parse_config(cfg, "dem.toml"), tmp_path / "gpu", gpu=True,
+    dev = run_campaign(parse_config(cfg, "dem.toml"), tmp_path / "gpu", gpu=True, workers=2,
                        progress=False)
-    assert cpu.done == dev.done == 4 and dev.executor == "gpu"
+    assert cpu.done == dev.done == 4 and dev.executor.startswith("gpu")
     key = ["size", "index"]
     a = export_frame(tmp_path / "cpu").sort_values(key).reset_index(drop=True)
     b = export_frame(tmp_path / "gpu").sort_values(key).reset_index(drop=True)

@@ -28,7 +28,8 @@ def campaign():
 @click.option("--store", "store_dir", required=True, type=click.Path(file_okay=False),
               help="Store directory (created if missing; an existing one is resumed).")
 @click.option("--workers", type=int, default=None,
-              help="Local worker processes (default: all cores).")
+              help="Local worker processes (default: all cores; with --gpu: the processes "
+                   "that prepare the samples).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run on a Dask distributed scheduler, e.g. tcp://127.0.0.1:8786.")
 @click.option("--progress/--no-progress", default=True, show_default=True,
@@ -38,8 +39,8 @@ def campaign():
                    "--only friction_angle=30; a later run without it does the rest.")
 @click.option("--gpu", is_flag=True,
               help="Run on this machine's NVIDIA GPU (model dem, numba-cuda): the pending "
-                   "samples of a size are prepared on the CPU, then their biaxial tests run "
-                   "together on the GPU.")
+                   "samples of a size are prepared on the CPU (--workers processes), then "
+                   "their biaxial tests run together on the GPU.")
 def run(campaign_file, store_dir, workers, scheduler, progress, only, gpu):
     """Run the missing samples of CAMPAIGN.toml into the store (resumes a stopped run).
 

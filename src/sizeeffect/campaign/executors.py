@@ -211,12 +211,13 @@ class _Done:
 class GpuExecutor:
     """Tasks on this process's GPU: at each :meth:`wait`, the submitted tasks of one (group,
     size), at most ``batch`` of them, run together (:func:`.tasks.run_task_batch`: the
-    model's ``simulate_batch``, e.g. the DEM's tests one thread block a sample).  Takes every
+    model's ``simulate_batch``; the DEM prepares them in ``workers`` local processes, default
+    all cores, then tests them together on the GPU, one thread block a sample).  Takes every
     task the driver has (capacity unbounded), so each batch holds all the pending samples
     of a size; the first size submitted runs first.  ``model``: the campaign's (InputError
     naming --gpu unless it has a GPU batch and a CUDA device, or the simulator, is there)."""
 
-    def __init__(self, model: str, batch: int = 256):
+    def __init__(self, model: str, workers: int | None = None, batch: int = 256):
         from ..dem.gpu import require
         from .models import load_model
 
@@ -226,11 +227,23 @@ class GpuExecutor:
             require()
         except InputError as exc:
             raise InputError(exc.detail, param="gpu") from None
-        if batch < 1:
-            raise InputError(f"batch must be >= 1, got {batch}", param="gpu")
+        if workers is not None and workers < 1:
+            raise InputError(f"must be at least 1, got {workers}", param="workers")
+        self.workers = workers or _usable_cores()
         self.batch = int(batch)
-        self.name = "gpu"
+        self.name = f"gpu (preparing on local:{self.workers})"
         self._queued = []
+
+    def _run(self, tasks) -> list:
+        """One batch, its CPU part on a fresh pool of worker processes (a worker that dies
+        fails this batch only)."""
+        pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
+                                      mp_context=_context(), initializer=_init_local_worker,
+                                      initargs=(os.getpid(),))
+        try:
+            return run_task_batch(tasks, lambda fn, items: list(pool.map(fn, items)))
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
 
     @property
     def capacity(self) -> int:
@@ -250,7 +263,7 @@ class GpuExecutor:
             return set()
         key = (pending[0].task.group, pending[0].task.size)
         chosen = [f for f in pending if (f.task.group, f.task.size) == key][:self.batch]
-        for fut, out in zip(chosen, run_task_batch([f.task for f in chosen])):
+        for fut, out in zip(chosen, self._run([f.task for f in chosen])):
             fut.result = out
         ids = {id(f) for f in chosen}
         self._queued = [f for f in self._queued if id(f) not in ids]
@@ -266,12 +279,13 @@ class GpuExecutor:
 def make_executor(workers: int | None = None, scheduler: str | None = None,
                   gpu_model: str | None = None):
     """The executor asked for: ``workers`` local processes, the Dask ``scheduler``, or the
-    GPU of this process for the campaign model ``gpu_model``."""
-    if gpu_model is not None and (scheduler or workers):
-        raise InputError("excludes workers and scheduler (the GPU runs in the driver's "
-                         "process)", param="gpu")
+    GPU of this process for the campaign model ``gpu_model`` (``workers``: its preparing
+    processes)."""
+    if gpu_model is not None and scheduler:
+        raise InputError("excludes scheduler (the GPU runs in the driver's process)",
+                         param="gpu")
     if gpu_model is not None:
-        return GpuExecutor(gpu_model)
+        return GpuExecutor(gpu_model, workers)
     if scheduler and workers:
         raise InputError("workers and scheduler exclude each other (Dask workers are "
                          "started with the cluster)")

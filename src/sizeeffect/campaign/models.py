@@ -12,8 +12,10 @@ campaign code (checking a campaign, recording its defaults, running a task) and
   raising :class:`~sizeeffect.errors.InputError` naming the bad one, and return them (the
   model's frozen parameter dataclass); without it the names are checked against DEFAULTS;
 - ``LEGACY_DEFAULTS`` (optional): defaults that changed before stores recorded them;
-- ``simulate_batch(size, seeds, **params)`` (optional): several samples of one size at once
-  on a GPU (``campaign run --gpu``), one SampleResult or the sample's exception per seed.
+- ``simulate_batch(size, seeds, pool_map, **params)`` (optional): several samples of one size
+  at once on a GPU (``campaign run --gpu``), one SampleResult or the sample's exception per
+  seed; ``pool_map(fn, items)`` maps a module-level function over worker processes (for the
+  CPU part, e.g. the DEM's preparations).
 
 Modules are imported only when a campaign needs them, so a model appears as soon as its
 module exists.
@@ -94,11 +96,11 @@ class _ModuleModel:
         """The module's simulate function (which checks its parameters itself)."""
         return self.function(size, seed, **params)
 
-    def simulate_batch(self, size: int, seeds, **params):
+    def simulate_batch(self, size: int, seeds, pool_map=map, **params):
         """The module's simulate_batch: one SampleResult or exception per seed."""
         if self.batch is None:
             raise InputError(f"model {self.name!r} has no GPU batch (simulate_batch)")
-        return self.batch(size, seeds, **params)
+        return self.batch(size, seeds, pool_map, **params)
 
 
 def load_model(model: str) -> Model:

@@ -97,11 +97,12 @@ def run_task(task: Task) -> Outcome:
                        wall_s=time.perf_counter() - t0, worker=worker, version=__version__)
 
 
-def run_task_batch(tasks: list[Task]) -> list[Outcome]:
+def run_task_batch(tasks: list[Task], pool_map=map) -> list[Outcome]:
     """Simulate tasks of one group and one size together with the model's
-    ``simulate_batch`` (the DEM: the biaxial tests on a GPU); never raises: one Outcome per
-    task, in order, each as :func:`run_task` would give it (its wall_s: its share of the
-    batch's time).  A failure of the whole batch is every task's."""
+    ``simulate_batch`` (the DEM: the preparations through ``pool_map``, the biaxial tests
+    on a GPU); never raises: one Outcome per task, in order, each as :func:`run_task` would
+    give it (its wall_s: its share of the batch's time).  A failure of the whole batch is
+    every task's."""
     from .. import __version__
     from .models import load_model
 
@@ -112,7 +113,7 @@ def run_task_batch(tasks: list[Task]) -> list[Outcome]:
         model = load_model(first.model)
         results = model.simulate_batch(
             first.size, [sample_seed(t.campaign_seed, t.size, t.index) for t in tasks],
-            **first.params)
+            pool_map, **first.params)
     except InputError as exc:
         wall = (time.perf_counter() - t0) / len(tasks)
         return [Outcome(ok=False, error=str(exc), input_error=True, wall_s=wall, worker=worker)

@@ -113,13 +113,29 @@ def simulate(size, seed, *, backend: str = "cpu", **params):
     return _result(test, prep_wall)
 
 
-def simulate_batch(size, seeds, **params):
-    """The samples ``seeds`` of one size with the same ``params``, their biaxial tests run
-    together on the GPU (:func:`.gpu.biaxial.run_tests`, one thread block a sample); the
-    preparations run on the CPU one after another.  Returns one entry per seed, in order:
-    the :class:`sizeeffect.result.SampleResult` that :func:`simulate` gives (to round-off),
-    or the sample's :class:`SampleFailed` (or InputError of the backend).  Bad parameters
-    or no device: InputError.  ``wall_s`` of a sample: its share of the batch's test time.
+def prepare_sample(job):
+    """One preparation of a batch: ``job`` = (protocol, size, seed, PrepParams) ->
+    (sim, summary, wall seconds), or the :class:`SampleFailed` of a preparation that blew up
+    or never reached equilibrium.  At module level (picklable): a batch maps it over worker
+    processes."""
+    protocol, size, seed, prep = job
+    t0 = time.perf_counter()
+    try:
+        sim, summary, _ = prepare(protocol, size, seed, prep)
+    except (BlowUpError, EquilibriumError) as exc:
+        return SampleFailed(str(exc))
+    return sim, summary, time.perf_counter() - t0
+
+
+def simulate_batch(size, seeds, pool_map=map, **params):
+    """The samples ``seeds`` of one size with the same ``params``: their preparations on the
+    CPU (:func:`prepare_sample` through ``pool_map(fn, items)``, e.g. a process pool's map;
+    default: one after another here), then their biaxial tests together on the GPU
+    (:func:`.gpu.biaxial.run_tests`, one thread block a sample).  Returns one entry per seed,
+    in order: the :class:`sizeeffect.result.SampleResult` that :func:`simulate` gives (to
+    round-off), or the sample's :class:`SampleFailed` (or InputError of the backend).  Bad
+    parameters or no device: InputError.  ``wall_s`` of a sample: its share of the batch's
+    test time; ``prep_wall_s``: its own preparation's.
     """
     check_size(size)
     protocol, prep, biax = split_params(params)
@@ -128,11 +144,15 @@ def simulate_batch(size, seeds, **params):
     require()
     out = [None] * len(seeds)
     started = []
-    for k, seed in enumerate(seeds):
-        try:
-            started.append((k,) + _start(protocol, size, seed, prep, biax, "cuda"))
-        except (BlowUpError, EquilibriumError) as exc:
-            out[k] = SampleFailed(str(exc))
+    prepared = pool_map(prepare_sample, [(protocol, size, seed, prep) for seed in seeds])
+    for k, got in enumerate(prepared):
+        if isinstance(got, SampleFailed):
+            out[k] = got
+            continue
+        sim, summary, prep_wall = got
+        test = BiaxialTest.start(sim, biax, summary)
+        sim.backend = "cuda"
+        started.append((k, test, prep_wall))
     errors = run_tests([test for _, test, _ in started])
     for (k, test, prep_wall), err in zip(started, errors):
         if err is None:
