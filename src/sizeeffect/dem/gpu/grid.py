@@ -5,11 +5,11 @@ above :data:`.runner.MULTI_BLOCK_N` grains a lone sample is advanced instead by 
 launches per step, each over the whole grid (one thread a grain), with no host round trip:
 the host queues every step's launches and reads the status only at the end of a chunk.
 
-Per step, in the CPU engine's order (:func:`..integrate.integrate`): ``_pre`` (one thread:
-non-finite check, rebuild decision: displacement bound against the skin), the rebuild (the
-kernels return at once unless it is due: wrap and count grains per cell with integer
-atomics, a block prefix scan of the counts, fill the cells, rows and spring merge per
-grain), ``_forces`` (pair law and gather per grain, :func:`.phases.grain_forces`, and each
+Per step, in the CPU engine's order (:func:`..integrate.integrate`), eleven launches:
+``_pre`` (one thread: non-finite check, rebuild decision: displacement bound against the
+skin), the rebuild (five kernels that return at once unless it is due: zero the cell
+counts, wrap and count grains per cell with integer atomics, a block prefix scan of the
+counts, fill the cells, rows and spring merge per grain), ``_forces`` (pair law and gather per grain, :func:`.phases.grain_forces`, and each
 block's tree reduction of its grains' sums into one row of ``part``), ``_reduce`` (one block
 sums the rows of ``part`` in a fixed order), ``_post`` (one thread: cell control, stress,
 blow-up checks, the biaxial test's stress sample), ``_drift`` (per grain, each block's
@@ -70,8 +70,9 @@ def _start(ctl):
 
 
 @cuda.jit
-def _pre(ctl, lengths, ref_len, num, cap, forced):
-    """One thread: the start of a step (``forced``: a rebuild asked for, no step)."""
+def _pre(ctl, lengths, ref_len, num, cap, forced, area_len):
+    """One thread: the start of a step (``forced``: a rebuild asked for, no step); area_len
+    <- the cell lengths of the step's forces (its stress)."""
     if ctl[C_STATUS] != 0.0:
         return
     ctl[C_REBUILD] = 0.0
@@ -79,6 +80,8 @@ def _pre(ctl, lengths, ref_len, num, cap, forced):
     cut = num[0, NUM_CUT]
     h0 = lengths[0, 0]
     h1 = lengths[0, 1]
+    area_len[0] = h0
+    area_len[1] = h1
     if forced:
         due = True
     else:
@@ -350,15 +353,6 @@ def _post(ctl, tot, step, nsteps, area_len, lengths, rate, stress, stress_prev, 
 
 
 @cuda.jit
-def _lengths(ctl, lengths, area_len):
-    """One thread: the cell lengths at the start of the step's forces (for its stress)."""
-    if ctl[C_STATUS] != 0.0:
-        return
-    area_len[0] = lengths[0, 0]
-    area_len[1] = lengths[0, 1]
-
-
-@cuda.jit
 def _info(ctl, info):
     info[0, 0] = ctl[C_STATUS]
     info[0, 1] = ctl[C_DONE]
@@ -379,7 +373,7 @@ def advance(d: dict, n: int, tpb: int, dt: float, nsteps: int, do_init: bool,
     g = (blocks, tpb)
 
     def rebuild(forced):
-        _pre[1, 1](ctl, d["lengths"], d["ref_len"], d["num"], cap, forced)
+        _pre[1, 1](ctl, d["lengths"], d["ref_len"], d["num"], cap, forced, d["area_len"])
         _zero_cells[g](ctl, d["cstart"])
         _count[g](ctl, n, d["s"], d["cstart"], d["cell_of"])
         _scan[1, SCAN_THREADS](ctl, d["cstart"], d["cfill"])
@@ -414,7 +408,6 @@ def advance(d: dict, n: int, tpb: int, dt: float, nsteps: int, do_init: bool,
         move()
     for step in range(nsteps):
         rebuild(False)
-        _lengths[1, 1](ctl, d["lengths"], d["area_len"])
         evaluate(dt, 0.5 * dt)
         _post[1, 1](ctl, tot, step, nsteps, d["area_len"], d["lengths"], d["rate"],
                     d["stress"], d["stress_prev"], d["ckind"], d["cvalue"], d["cmass"],
