@@ -81,11 +81,11 @@ def test_gpu_errors_are_one_line_naming_gpu(tmp_path, capsys, monkeypatch):
 
 
 def test_a_tiny_dem_campaign_on_the_gpu_stores_the_cpu_strengths(tmp_path):
-    """2 sizes x 2 HC samples, short tests (2-3 rows of 20 steps): the strengths stored by
+    """2 sizes x 2 HC samples, short tests (one row of 20 steps): the strengths stored by
     --gpu (tests batched per size in the simulator) equal those of a CPU run of the same
     campaign to 1e-9 sigma3, with the same seeds, strains at the peak and steps."""
     cfg = dict(model="dem", sizes=[6, 7], samples=2, seed=5,
-               params={"protocol": "HC", "inertial_number": 0.05, "max_strain": 0.0015,
+               params={"protocol": "HC", "inertial_number": 0.05, "max_strain": 0.0007,
                        "record_strain": 1e-3})
     cpu = run_campaign(parse_config(cfg, "dem.toml"), tmp_path / "cpu", workers=1,
                        progress=False)

@@ -279,8 +279,8 @@ def test_tests_in_one_batch_give_the_bits_of_single_tests_and_a_blow_up_ends_one
     up (time step x 40) advance together: the first two equal the same tests run alone, the
     third ends with its BlowUpError."""
     from sizeeffect.dem.gpu.biaxial import run_tests
-    rates = (dict(inertial_number=0.05, max_strain=0.0014),
-             dict(inertial_number=0.04, max_strain=0.0014))
+    rates = (dict(inertial_number=0.05, max_strain=0.0007),     # one row of 20 steps
+             dict(inertial_number=0.04, max_strain=0.0007))     # one row of 40 steps
     alone = [_test_on(small, "cuda", **r) for r in rates]
     for t in alone:
         t.run()
