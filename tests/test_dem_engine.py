@@ -139,6 +139,17 @@ def test_blow_up_names_step_and_cause():
     assert isinstance(info.value, InputError)
 
 
+def test_coincident_grains_are_a_blow_up_not_a_traceback():
+    """Two grains at one position (|l| = 0, the contact normal undefined): the kernels give
+    non-finite forces, which the engine reports as a NaN blow-up at that step (an InputError,
+    one line in the CLI), not a ZeroDivisionError from inside the compiled loop."""
+    st = dem.make_state([[3.0, 4.0], [3.0, 4.0], [6.0, 6.0]], [1.0, 1.0, 1.0], (8.0, 8.0))
+    sim = dem.Simulation(st, dem.ContactLaw())
+    with pytest.raises(dem.BlowUpError) as info:
+        sim.run(10)
+    assert info.value.cause == "nan" and info.value.step == 0
+
+
 def test_large_quasi_static_overlaps_are_not_a_blow_up():
     """Strong but static compression: overlaps of ~7 % of D_min, set by f = k_n delta, are a
     valid state (a 100-grain LC1 sample reaches 5 % at its peak), not a blow-up."""
