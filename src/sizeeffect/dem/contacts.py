@@ -108,75 +108,125 @@ U2 = np.uint64(2)
 U8 = np.uint64(8)
 
 
-@nb.njit(cache=True, fastmath=False, inline="always")
-def _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm, spring,
-                pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring,
-                chunk_max, chunk_sum):
-    """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat)."""
-    npair = pair_i.shape[0]
-    omax = 0.0
-    cxx = 0.0
-    cxy = 0.0
-    cyx = 0.0
-    cyy = 0.0
-    p = U(c * PAIR_CHUNK)
-    end = U(min(npair, (c + 1) * PAIR_CHUNK))
-    while p < end:
-        i8 = U(pair_i[p]) * U8
-        j8 = U(pair_j[p]) * U8
-        p2 = p * U2
-        lx = h00 * (pk[j8] - pk[i8] + pair_shift[p2])
-        ly = h11 * (pk[j8 + U1] - pk[i8 + U1] + pair_shift[p2 + U1])
-        rsum = pk[i8 + U(PK_R)] + pk[j8 + U(PK_R)]
+#: work buffers of one chunk (:func:`_pair_chunk`): l_x, l_y, R_i + R_j (then the overlap),
+#: the predicted and half-step velocity differences (x, y), R_i w_i + R_j w_j, f_x, f_y
+CHUNK_BUFFERS = 10
+
+
+@nb.njit(cache=True, fastmath=False, error_model="numpy")
+def _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_, sqm, spring, fn_,
+                 ft_, rate0, rate1, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring):
+    """The contact law on a block of pairs, branch-free so that LLVM vectorises it (4 pairs
+    per AVX2 instruction, square root and division included).  Every pair is evaluated;
+    a pair out of contact (|l| > R_i + R_j) then gets zero spring, forces and overlap, as the
+    scalar ``if`` did: the same IEEE operations in the same order, so the same bits.
+    In: branch vector, R_i + R_j, velocity differences j - i, R w sums, sqrt(m_ij), springs;
+    out: springs, f (x, y) into ``fx_``/``fy_``, f_n, f_t, and the overlap into ``rsum_``."""
+    mkt = -kt
+    n = U(lx_.shape[0])
+    q = U(0)
+    while q < n:
+        lx = lx_[q]
+        ly = ly_[q]
+        rsum = rsum_[q]
         r2 = lx * lx + ly * ly
-        if r2 > rsum * rsum:
-            spring[p] = 0.0
-            pair_f[p2] = 0.0
-            pair_f[p2 + U1] = 0.0
-            pair_fn[p] = 0.0
-            pair_ft[p] = 0.0
-            p += U1
-            continue
+        touching = not (r2 > rsum * rsum)
         r = math.sqrt(r2)
         inv_r = 1.0 / r
         nx = lx * inv_r
         ny = ly * inv_r
         delta = rsum - r
-        if delta > omax:
-            omax = delta
         # relative velocity of j's contact point with respect to i's (affine part included)
         ax = rate0 * lx
         ay = rate1 * ly
-        ddelta = -((pk[j8 + U(PK_VPX)] - pk[i8 + U(PK_VPX)] + ax) * nx
-                   + (pk[j8 + U(PK_VPY)] - pk[i8 + U(PK_VPY)] + ay) * ny)
-        fn = kn * delta + two_zeta_sqrt_kn * pair_sqm[p] * ddelta
-        if fn < 0.0:
-            fn = 0.0
+        ddelta = -((dvpx_[q] + ax) * nx + (dvpy_[q] + ay) * ny)
+        fn = kn * delta + two_zeta_sqrt_kn * sqm[q] * ddelta
+        fn = 0.0 if fn < 0.0 else fn
         # t = (-ny, nx)
-        vt = (-(pk[j8 + U(PK_VHX)] - pk[i8 + U(PK_VHX)] + ax) * ny
-              + (pk[j8 + U(PK_VHY)] - pk[i8 + U(PK_VHY)] + ay) * nx
-              - (pk[i8 + U(PK_RWH)] + pk[j8 + U(PK_RWH)]))
-        u = spring[p] + vt * dt_spring
-        ft = -kt * u
+        vt = -(dvhx_[q] + ax) * ny + (dvhy_[q] + ay) * nx - rw_[q]
+        u = spring[q] + vt * dt_spring
+        ft = mkt * u
         lim = mu * fn
-        if ft > lim:
-            ft = lim
-            u = -lim * inv_kt
-        elif ft < -lim:
-            ft = -lim
-            u = lim * inv_kt
-        spring[p] = u
-        pair_fn[p] = fn
-        pair_ft[p] = ft
+        above = ft > lim
+        below = ft < -lim
+        u = (-lim * inv_kt) if above else ((lim * inv_kt) if below else u)
+        ft = lim if above else (-lim if below else ft)
         fx = fn * nx - ft * ny
         fy = fn * ny + ft * nx
+        spring[q] = u if touching else 0.0
+        fn_[q] = fn if touching else 0.0
+        ft_[q] = ft if touching else 0.0
+        fx_[q] = fx if touching else 0.0
+        fy_[q] = fy if touching else 0.0
+        rsum_[q] = delta if touching else 0.0
+        q += U1
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+                spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
+                dt_spring, chunk_max, chunk_sum):
+    """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
+    ``buf``: CHUNK_BUFFERS * PAIR_CHUNK floats of work space) in three passes: the grains'
+    data of each pair into contiguous buffers (indexed loads), the contact law on the block
+    (:func:`_contact_law`, vectorised), then the forces written back and the chunk's
+    largest overlap and stress sums in pair order (pairs out of contact add exact zeros:
+    a sum that starts at +0 never becomes -0, so the sums equal those over contacts only)."""
+    lo = c * PAIR_CHUNK
+    hi = min(pair_i.shape[0], lo + PAIR_CHUNK)
+    m = hi - lo
+    lx_ = buf[0:m]
+    ly_ = buf[PAIR_CHUNK:PAIR_CHUNK + m]
+    rsum_ = buf[2 * PAIR_CHUNK:2 * PAIR_CHUNK + m]
+    dvpx_ = buf[3 * PAIR_CHUNK:3 * PAIR_CHUNK + m]
+    dvpy_ = buf[4 * PAIR_CHUNK:4 * PAIR_CHUNK + m]
+    dvhx_ = buf[5 * PAIR_CHUNK:5 * PAIR_CHUNK + m]
+    dvhy_ = buf[6 * PAIR_CHUNK:6 * PAIR_CHUNK + m]
+    rw_ = buf[7 * PAIR_CHUNK:7 * PAIR_CHUNK + m]
+    fx_ = buf[8 * PAIR_CHUNK:8 * PAIR_CHUNK + m]
+    fy_ = buf[9 * PAIR_CHUNK:9 * PAIR_CHUNK + m]
+    base = U(lo)
+    mu_ = U(m)
+    q = U(0)
+    while q < mu_:
+        p = base + q
+        i8 = U(pair_i[p]) * U8
+        j8 = U(pair_j[p]) * U8
+        p2 = p * U2
+        lx_[q] = h00 * (pk[j8] - pk[i8] + pair_shift[p2])
+        ly_[q] = h11 * (pk[j8 + U1] - pk[i8 + U1] + pair_shift[p2 + U1])
+        rsum_[q] = pk[i8 + U(PK_R)] + pk[j8 + U(PK_R)]
+        dvpx_[q] = pk[j8 + U(PK_VPX)] - pk[i8 + U(PK_VPX)]
+        dvpy_[q] = pk[j8 + U(PK_VPY)] - pk[i8 + U(PK_VPY)]
+        dvhx_[q] = pk[j8 + U(PK_VHX)] - pk[i8 + U(PK_VHX)]
+        dvhy_[q] = pk[j8 + U(PK_VHY)] - pk[i8 + U(PK_VHY)]
+        rw_[q] = pk[i8 + U(PK_RWH)] + pk[j8 + U(PK_RWH)]
+        q += U1
+    _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_,
+                 pair_sqm[lo:hi], spring[lo:hi], pair_fn[lo:hi], pair_ft[lo:hi], rate0, rate1,
+                 kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring)
+    omax = 0.0
+    cxx = 0.0
+    cxy = 0.0
+    cyx = 0.0
+    cyy = 0.0
+    q = U(0)
+    while q < mu_:
+        p2 = (base + q) * U2
+        fx = fx_[q]
+        fy = fy_[q]
         pair_f[p2] = fx
         pair_f[p2 + U1] = fy
+        lx = lx_[q]
+        ly = ly_[q]
         cxx += fx * lx
         cxy += fx * ly
         cyx += fy * lx
         cyy += fy * ly
-        p += U1
+        delta = rsum_[q]
+        if delta > omax:
+            omax = delta
+        q += U1
     chunk_max[c] = omax
     chunk_sum[c, 0] = cxx
     chunk_sum[c, 1] = cxy
@@ -189,7 +239,8 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
                           pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
                           inv_kt, mu, dt_spring, chunk_max, chunk_sum):
     for c in nb.prange(nchunk):
-        _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+        buf = np.empty(CHUNK_BUFFERS * PAIR_CHUNK)
+        _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                     spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
                     dt_spring, chunk_max, chunk_sum)
 
@@ -207,10 +258,11 @@ def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pai
     two_zeta_sqrt_kn = 2.0 * zeta * math.sqrt(kn)
     inv_kt = 1.0 / kt
     if serial:
+        buf = np.empty(CHUNK_BUFFERS * PAIR_CHUNK)
         for c in range(nchunk):
-            _pair_chunk(c, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
-                        spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
-                        dt_spring, chunk_max, chunk_sum)
+            _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
+                        pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
+                        inv_kt, mu, dt_spring, chunk_max, chunk_sum)
     else:
         _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
                               pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt,
