@@ -190,19 +190,41 @@ def _pack_static(s, v, w, radius, pk, wh):
         wh[i] = w[i]
 
 
+@nb.njit(cache=True, error_model="numpy")
+def _kick_drift(lo, hi, v, w, pk, wh, force, torque, inv_mass, inv_inertia, radius, kick,
+                drift, s, h00, h11, dt, half, ref_s, d2_):
+    """Second half kick of grains lo..hi-1 from their summed forces and, when ``drift``, the
+    next step's half kick and drift (:func:`_drift_one`, |h (s - s_ref)|^2 into ``d2_``).
+    No loop-carried sums: LLVM vectorises it (the divisions of the drift 4 at a time)."""
+    i = U(lo)
+    end = U(hi)
+    q = U(0)
+    while i < end:
+        i2 = i * U2
+        im = inv_mass[i]
+        v[i2] = pk[i * U8 + U(PK_VHX)] + kick * force[i2] * im
+        v[i2 + U1] = pk[i * U8 + U(PK_VHY)] + kick * force[i2 + U1] * im
+        w[i] = wh[i] + kick * torque[i] * inv_inertia[i]
+        if drift:
+            d2_[q] = _drift_one(i, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk,
+                                wh, h00, h11, half, dt, ref_s)
+        i += U1
+        q += U1
+
+
 @nb.njit(cache=True, inline="always")
 def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius, kick,
                   pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00, h11, dt,
-                  half, ref_s):
-    """Grains of chunk ``c`` (see :func:`_gather`; v, pk, force, pair_f, s, ref_s flat)."""
+                  half, ref_s, d2_):
+    """Grains of chunk ``c`` (see :func:`_gather`; v, pk, force, pair_f, s, ref_s flat;
+    ``d2_``: PARTICLE_CHUNK floats of work space) in three passes: the force and torque sums
+    (indexed loads), the kick and drift (:func:`_kick_drift`, vectorised), then the kinetic
+    sums, the finiteness check and the largest displacement in grain order."""
     n = w.shape[0]
-    kxx = 0.0
-    kxy = 0.0
-    kyy = 0.0
-    bad = 0.0
-    m2 = 0.0
-    i = U(c * PARTICLE_CHUNK)
-    end = U(min(n, (c + 1) * PARTICLE_CHUNK))
+    lo = c * PARTICLE_CHUNK
+    hi = min(n, lo + PARTICLE_CHUNK)
+    i = U(lo)
+    end = U(hi)
     while i < end:
         fx = 0.0
         fy = 0.0
@@ -222,29 +244,35 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
             fy -= pair_f[p * U2 + U1]
             ft += pair_ft[p]
             p += U1
-        tq = -radius[i] * ft
+        force[i * U2] = fx
+        force[i * U2 + U1] = fy
+        torque[i] = -radius[i] * ft
+        i += U1
+    _kick_drift(lo, hi, v, w, pk, wh, force, torque, inv_mass, inv_inertia, radius, kick,
+                drift, s, h00, h11, dt, half, ref_s, d2_)
+    kxx = 0.0
+    kxy = 0.0
+    kyy = 0.0
+    bad = 0.0
+    m2 = 0.0
+    i = U(lo)
+    q = U(0)
+    while i < end:
         i2 = i * U2
-        force[i2] = fx
-        force[i2 + U1] = fy
-        torque[i] = tq
-        im = inv_mass[i]
-        vx = pk[i * U8 + U(PK_VHX)] + kick * fx * im
-        vy = pk[i * U8 + U(PK_VHY)] + kick * fy * im
-        v[i2] = vx
-        v[i2 + U1] = vy
-        w[i] = wh[i] + kick * tq * inv_inertia[i]
+        vx = v[i2]
+        vy = v[i2 + U1]
         mi = mass[i]
         kxx += mi * vx * vx
         kxy += mi * vx * vy
         kyy += mi * vy * vy
-        if not (math.isfinite(fx + fy + tq + vx + vy)):
+        if not (math.isfinite(force[i2] + force[i2 + U1] + torque[i] + vx + vy)):
             bad = 1.0
         if drift:
-            d2 = _drift_one(i, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk,
-                            wh, h00, h11, half, dt, ref_s)
+            d2 = d2_[q]
             if d2 > m2:
                 m2 = d2
         i += U1
+        q += U1
     acc[c, 0] = kxx
     acc[c, 1] = kxy
     acc[c, 2] = kyy
@@ -257,9 +285,10 @@ def _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_in
                      kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00,
                      h11, dt, half, ref_s):
     for c in nb.prange(nchunk):
+        d2_ = np.empty(PARTICLE_CHUNK)
         _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius,
                       kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00,
-                      h11, dt, half, ref_s)
+                      h11, dt, half, ref_s, d2_)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -278,11 +307,12 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
     acc = np.zeros((max(nchunk, 1), 5))
     half = 0.5 * dt
     if serial:
+        d2_ = np.empty(PARTICLE_CHUNK)
         for c in range(nchunk):
             _gather_chunk(c, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque, g.mass,
                           g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
                           pairs.row_start, pairs.j_start, pairs.j_pair, acc, drift, fl.s, h00,
-                          h11, dt, half, fl.ref_s)
+                          h11, dt, half, fl.ref_s, d2_)
     else:
         _gather_parallel(nchunk, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque,
                          g.mass, g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
