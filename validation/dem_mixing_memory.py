@@ -4,6 +4,7 @@
         [--sizes 8 10 12 20 40] [--mix 1 3 10] [--seeds 1 2 3]
     NUMBA_NUM_THREADS=1 .venv/bin/python validation/dem_mixing_memory.py strength \
         [--size 12] [--seeds 1 ... 10] [--arms mix1 mix10 rsa]
+    .venv/bin/python validation/dem_mixing_memory.py report
     .venv/bin/python validation/dem_mixing_memory.py figure
 
 ``structure``: stages 1-2 of the preparation (lattice, mixing gas) at each L and mixing
@@ -21,7 +22,11 @@ without overlap, in the same cell (Phi ~ 0.44).  Rows to docs/data/dem_mixing_me
 ``mixD`` (mixing length D D_max, the rest default) and ``rsa`` (the RSA configuration
 compressed directly, no lattice, no mixing).  Rows to docs/data/dem_mixing_strength.csv.
 
-``figure``: docs/figures/dem_mixing_memory.png from both files.
+``report``: the paired differences of each arm against ``mix1`` (mean ± s.e., paired t and
+Wilcoxon p), from the rows at the current default time step (column ``dt_fraction``; seeds 1-4
+were run while it was briefly 0.1).
+
+``figure``: docs/figures/dem_mixing_memory.png from both files (strength: the same rows).
 """
 
 from __future__ import annotations
@@ -150,7 +155,8 @@ def hc_sample(size: int, seed: int, arm: str):
                          CellControl.fixed(), dt=dt)
         log = []
     else:
-        params = PrepParams(mix_distance=float(arm[3:]))
+        d = float(arm[3:])  # a longer mixing needs a longer step limit (a limit only)
+        params = PrepParams(mix_distance=d, max_steps=int(PrepParams().max_steps * max(1.0, d)))
         sim = _lattice_sim(size, seed, params)
         log = []
         mix(sim, params, seed_streams(seed)[1], log)
@@ -167,7 +173,7 @@ def strength(a) -> None:
         w = csv.writer(fh)
         if new:
             w.writerow(["size", "seed", "arm", "phi", "z_star", "NS_mixed", "Npsi4_mixed",
-                        "Npsi4_hc", "strength", "strain_at_peak"])
+                        "Npsi4_hc", "strength", "strain_at_peak", "dt_fraction"])
         for seed in a.seeds:
             for arm in a.arms:
                 sim, summary, m = hc_sample(a.size, seed, arm)
@@ -178,9 +184,37 @@ def strength(a) -> None:
                 w.writerow([a.size, seed, arm, f"{summary['phi']:.5f}",
                             f"{summary['z_star']:.4f}", f"{m['NS']:.4g}", f"{m['Npsi4']:.4g}",
                             f"{hc['Npsi4']:.4g}", f"{s['strength']:.5f}",
-                            f"{s['strain_at_peak']:.5f}"])
+                            f"{s['strain_at_peak']:.5f}", f"{biax.dt_fraction:g}"])
                 fh.flush()
                 print(seed, arm, summary["phi"], summary["z_star"], s["strength"], flush=True)
+
+
+def current_rows(path: Path):
+    """The strength rows made at the current default time step (the first four seeds were run
+    while the default was briefly 0.1 sqrt(m_min/k_n), issue 14): a frame."""
+    import pandas as pd
+
+    st = pd.read_csv(path)
+    return st[st.dt_fraction == BiaxialParams().dt_fraction]
+
+
+def report(_a) -> None:
+    """Paired differences of every arm against mix1 at the current time step."""
+    from scipy import stats
+
+    st = current_rows(DATA / "dem_mixing_strength.csv")
+    wide = st.pivot(index="seed", columns="arm", values="strength")
+    for arm in [a for a in wide.columns if a != "mix1"]:
+        pair = wide[["mix1", arm]].dropna()
+        d = pair[arm] - pair["mix1"]
+        n = len(pair)
+        print(f"L = {int(st['size'].iloc[0])}, {n} paired seeds: mix1 {pair.mix1.mean():.3f} ± "
+              f"{pair.mix1.sem():.3f} (s.d. {pair.mix1.std():.3f}), {arm} {pair[arm].mean():.3f} ± "
+              f"{pair[arm].sem():.3f} (s.d. {pair[arm].std():.3f}); {arm} − mix1 = "
+              f"{d.mean():+.3f} ± {d.sem():.3f}, paired t p = "
+              f"{stats.ttest_rel(pair[arm], pair.mix1).pvalue:.2f}, Wilcoxon p = "
+              f"{stats.wilcoxon(pair[arm], pair.mix1).pvalue:.2f}; above 3.4: "
+              f"{int((pair.mix1 > 3.4).sum())} / {int((pair[arm] > 3.4).sum())}")
 
 
 def figure(_a) -> None:
@@ -211,7 +245,7 @@ def figure(_a) -> None:
     path = DATA / "dem_mixing_strength.csv"
     ax = axes[3]
     if path.exists():
-        st = pd.read_csv(path)
+        st = current_rows(path)
         arms = sorted(st.arm.unique(), key=lambda a: (a == "rsa", a))
         wide = st.pivot(index="seed", columns="arm", values="strength")[arms]
         for seed, row in wide.iterrows():
@@ -240,9 +274,10 @@ def main(argv=None):
     p.add_argument("--size", type=int, default=12)
     p.add_argument("--seeds", type=int, nargs="+", default=list(range(1, 11)))
     p.add_argument("--arms", nargs="+", default=["mix1", "mix10", "rsa"])
+    sub.add_parser("report")
     sub.add_parser("figure")
     a = ap.parse_args(argv)
-    {"structure": structure, "strength": strength, "figure": figure}[a.cmd](a)
+    {"structure": structure, "strength": strength, "report": report, "figure": figure}[a.cmd](a)
 
 
 if __name__ == "__main__":
