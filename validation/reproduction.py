@@ -238,8 +238,7 @@ def dem_properties(frame: pd.DataFrame, s1: pd.DataFrame | None) -> list[list]:
     rows = []
     for proto, g in frame.groupby("protocol"):
         for size, h in g.groupby("size"):
-            rows.append([proto, f"{size:g}", len(h), f"{h.phi_ini.mean():.4f} ± {h.phi_ini.std():.4f}",
-                         f"{h.z_star_ini.mean():.3f} ± {h.z_star_ini.std():.3f}",
+            rows.append([proto, f"{size:g}", len(h), _mean_sd(h.phi_ini, 4), _mean_sd(h.z_star_ini, 3),
                          f"{h.rattler_fraction_ini.mean():.3f}",
                          f"{(h.stop_reason == 'max_strain').mean():.0%}",
                          f"{h.strain_at_peak.mean():.4f}"])
@@ -248,6 +247,13 @@ def dem_properties(frame: pd.DataFrame, s1: pd.DataFrame | None) -> list[list]:
             rows.append([f"Table S1 {proto}", "", "", f"{r.phi_ini:g} ± {r.phi_ini_err:g}",
                          f"{r.z_star_ini:g} ± {r.z_star_ini_err:g}", "", "", ""])
     return rows
+
+
+def _mean_sd(values: pd.Series, digits: int) -> str:
+    """'mean ± s.d.', or the value alone when one sample is done."""
+    if len(values) < 2:
+        return f"{values.mean():.{digits}f} (one sample)"
+    return f"{values.mean():.{digits}f} ± {values.std():.{digits}f}"
 
 
 def dem_phi_zstar_figure(frame: pd.DataFrame, s1: pd.DataFrame | None) -> None:
