@@ -28,6 +28,7 @@ from functools import lru_cache
 
 from numba import config, cuda, float64, int64
 
+from .phases import tree_reduce
 from .phases import (BLOWUP_CELL, BLOWUP_NAN, BLOWUP_OVERLAP, GRID_OVERFLOW, NRED, NSUM,
                      NUM_CUT, NUM_DT, NUM_KN, NUM_KT, NUM_MU, NUM_OLIM, NUM_SKIN, NUM_TZK,
                      ROW_OVERFLOW, cell_update, grain_drift, grain_forces, grain_rows,
@@ -40,25 +41,6 @@ N_CTL = 10
 #: threads of the one-block kernels (prefix scan, reductions; the sums' order, so the bits,
 #: depend on it): 256 on a device, 8 in the simulator (each thread a Python thread)
 SCAN_THREADS = 8 if config.ENABLE_CUDASIM else 256
-
-
-@cuda.jit(device=True)
-def _tree(red, t, tpb):
-    """Tree reduction of red[:, k] into red[0, k] over ``tpb`` threads (sums for k < NSUM,
-    then maxima); fixed order."""
-    stride = tpb // 2
-    while stride > 0:
-        cuda.syncthreads()
-        if t < stride:
-            for k in range(NRED):
-                a = red[t, k]
-                c = red[t + stride, k]
-                if k < NSUM:
-                    red[t, k] = a + c
-                elif c > a:
-                    red[t, k] = c
-        stride //= 2
-    cuda.syncthreads()
 
 
 @cuda.jit
@@ -235,7 +217,7 @@ def make_grain_kernels(tpb: int):
                          num[0, NUM_KN], kt, num[0, NUM_TZK], num[0, NUM_MU], 1.0 / kt, nbr,
                          nsh, ncnt, spring, pf, mass, radius, inv_mass, inv_inertia, force,
                          torque, v, w, dt_spring, kick, red[t])
-        _tree(red, t, tpb)
+        tree_reduce(red, t, tpb)
         if t == 0:
             for k in range(NRED):
                 part[cuda.blockIdx.x, k] = red[0, k]
@@ -255,7 +237,7 @@ def make_grain_kernels(tpb: int):
             red[t, 9] = grain_drift(0, i, s, v, w, force, torque, inv_mass, inv_inertia,
                                     radius, pk, wh, ref_s, lengths[0, 0], lengths[0, 1],
                                     0.5 * dt, dt)
-        _tree(red, t, tpb)
+        tree_reduce(red, t, tpb)
         if t == 0:
             for k in range(NRED):
                 part[cuda.blockIdx.x, k] = red[0, k]
@@ -283,7 +265,7 @@ def _reduce(ctl, part, nparts, tot, gate):
                 red[t, k] += c
             elif c > red[t, k]:
                 red[t, k] = c
-    _tree(red, t, SCAN_THREADS)
+    tree_reduce(red, t, SCAN_THREADS)
     if t == 0:
         for k in range(NRED):
             tot[k] = red[0, k]

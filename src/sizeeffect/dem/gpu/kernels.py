@@ -24,6 +24,7 @@ from functools import lru_cache
 
 from numba import config, cuda, float64
 
+from .phases import tree_reduce
 from .phases import (BLOWUP_CELL, BLOWUP_NAN, BLOWUP_OVERLAP, GRID_OVERFLOW, N_NUM,  # noqa: F401
                      NRED, NSUM, NUM_CUT, NUM_DT, NUM_KN, NUM_KT, NUM_MU, NUM_OLIM, NUM_SKIN,
                      NUM_TZK, OK, ROW_OVERFLOW, cell_update, grain_drift, grain_forces,
@@ -39,19 +40,7 @@ def make_step_kernel(tpb: int):
     @cuda.jit(device=True)
     def reduce(red, t):
         """Tree reduction of red[:, k] into red[0, k] (sums, then maxima); fixed order."""
-        stride = tpb // 2
-        while stride > 0:
-            cuda.syncthreads()
-            if t < stride:
-                for k in range(NRED):
-                    a = red[t, k]
-                    c = red[t + stride, k]
-                    if k < NSUM:
-                        red[t, k] = a + c
-                    elif c > a:
-                        red[t, k] = c
-            stride //= 2
-        cuda.syncthreads()
+        tree_reduce(red, t, tpb)
 
     @cuda.jit(device=True)
     def rebuild(b, t, n, s, ref_s, lengths, ref_len, radius, nbr, nsh, ncnt, spring,

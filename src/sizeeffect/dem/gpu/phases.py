@@ -277,3 +277,22 @@ def set_stress(b, stress, sums, area):
     stress[b, 0, 1] = (sums[1] + sums[5]) / area
     stress[b, 1, 0] = (sums[2] + sums[5]) / area
     stress[b, 1, 1] = (sums[3] + sums[6]) / area
+
+
+@cuda.jit(device=True)
+def tree_reduce(red, t, tpb):
+    """Tree reduction of red[:, k] into red[0, k] over ``tpb`` threads (sums for k < NSUM,
+    then maxima); fixed order."""
+    stride = tpb // 2
+    while stride > 0:
+        cuda.syncthreads()
+        if t < stride:
+            for k in range(NRED):
+                a = red[t, k]
+                c = red[t + stride, k]
+                if k < NSUM:
+                    red[t, k] = a + c
+                elif c > a:
+                    red[t, k] = c
+        stride //= 2
+    cuda.syncthreads()
