@@ -6,6 +6,7 @@ a plain numpy implementation doing one full FFT per event (side by side, same ma
     .venv/bin/python bench/lattice_damage.py reference  # ratio against one FFT per event
     .venv/bin/python bench/lattice_damage.py identity   # refresh_tol=0 reproduces it exactly
     .venv/bin/python bench/lattice_damage.py kernel     # update + search, ns/site vs one-pass
+    .venv/bin/python bench/lattice_damage.py runaway    # whole samples, O(1) runaway search on/off
 
 Default model parameters (stress control, linearised criterion, S8 superposition), one thread.
 Times are CPU seconds of this process (time.process_time; the shared 2-core box is usually
@@ -172,7 +173,35 @@ def kernel(sizes=(64, 128, 256, 512), calls=400, repeats=5):
               f"speedup={ns['one_pass'] / ns['current']:.2f} identical={same}")
 
 
+def runaway(cases=((128, 3, 45.0), (128, 4, 45.0), (256, 1, 45.0), (256, 2, 30.0),
+                    (128, 2, 15.0)), disorder=0.2, rounds=2):
+    """Whole samples with the runaway cell's O(1) search (loop.QUIET_SHORTCUT) and without,
+    alternating, fastest of ``rounds``; the events must be the same."""
+    from sizeeffect.lattice.damage import loop
+
+    simulate(16, 1)  # compile
+    total = {True: 0.0, False: 0.0}
+    for L, seed, phi in cases:
+        best, curves = {}, {}
+        for _ in range(rounds):
+            for on in (True, False):
+                loop.QUIET_SHORTCUT = on
+                t = time.process_time()
+                r = simulate(L, seed, disorder=disorder, friction_angle=phi)
+                dt = time.process_time() - t
+                best[on] = min(best.get(on, math.inf), dt)
+                curves[on] = r.curves.to_numpy()
+        loop.QUIET_SHORTCUT = True
+        same = np.array_equal(curves[True], curves[False])
+        for on in best:
+            total[on] += best[on]
+        print(f"L={L:4d} seed={seed} phi={phi:g} events={len(curves[True])} "
+              f"cpu_s shortcut={best[True]:.2f} full_search={best[False]:.2f} "
+              f"speedup={best[False] / best[True]:.2f} same_events={same}", flush=True)
+    print(f"all cases: speedup={total[False] / total[True]:.2f}")
+
+
 if __name__ == "__main__":
-    parts = sys.argv[1:] or ["scaling", "reference", "identity", "kernel"]
+    parts = sys.argv[1:] or ["scaling", "reference", "identity", "kernel", "runaway"]
     for part in parts:
         globals()[part]()

@@ -420,3 +420,30 @@ def test_damage_params_frozen_validated_and_equivalent_to_keywords():
     assert a.scalars["max_events"] == 50 * 256 and a.scalars["failure_size"] == 256
     with pytest.raises(InputError, match="params"):
         simulate(16, 3, p, disorder=0.3)
+
+
+def test_runaway_cell_search_shortcut_gives_the_same_events(monkeypatch):
+    """Inside the final avalanche one cell runs away; once its contrast terms stop changing in
+    floating point its events change no field, and the numba loop searches the next event in
+    O(1) against the kept best of the other cells.  The events are those of the O(N) search of
+    the Python loop, and at L = 128 nearly all of the runaway is searched that way."""
+    from sizeeffect.lattice.damage import loop
+    from sizeeffect.lattice.damage.driver import run_numba, run_python
+
+    fast, ref = DamageModel(32, 5), DamageModel(32, 5, engine="python")
+    a, b = run_numba(fast), run_python(ref)
+    assert a["quiet_searches"] > 0 and a["reason"] == b["reason"] == "failure"
+    for k in ("n_ev", "n_av", "peak", "load"):
+        assert a[k] == b[k], k
+    for k in b["rec"]:
+        assert np.array_equal(np.asarray(a["rec"][k]), np.asarray(b["rec"][k])), k
+    assert np.array_equal(fast.log_modulus, ref.log_modulus)
+    o = run_numba(DamageModel(128, 3, disorder=0.2, friction_angle=45.0))
+    last = o["rec"]["avalanche"] == o["rec"]["avalanche"][-1]
+    runaway = np.bincount(o["rec"]["site"][last]).max()
+    assert runaway > 0.95 * 128 ** 2 and o["quiet_searches"] > 0.97 * runaway
+    monkeypatch.setattr(loop, "QUIET_SHORTCUT", False)
+    slow = run_numba(DamageModel(128, 3, disorder=0.2, friction_angle=45.0))
+    assert slow["quiet_searches"] == 0 and slow["peak"] == o["peak"]
+    for k in o["rec"]:
+        assert np.array_equal(slow["rec"][k], o["rec"][k]), k

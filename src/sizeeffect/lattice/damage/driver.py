@@ -109,6 +109,7 @@ def run_numba(model) -> dict:
     ipar[loop.Q_ESHELBY], ipar[loop.Q_RENEWAL] = model.eshelby, params.renewal
     ipar[loop.Q_SI] = params.coefficients == "si"
     ipar[loop.Q_SNAPSHOT_EVERY], ipar[loop.Q_RECORD] = params.snapshot_every, params.record
+    ipar[loop.Q_QUIET_SHORTCUT] = loop.QUIET_SHORTCUT
     taubuf = model.cohesion.draw(1024) if params.renewal else np.zeros(1)
     nbuf = 1 << 15
     rec_f, rec_i = np.empty((nbuf, 4)), np.empty((nbuf, 3), dtype=np.int64)
@@ -149,7 +150,8 @@ def run_numba(model) -> dict:
                 load=float(fstate[loop.F_LOAD]), peak=float(fstate[loop.F_PEAK]),
                 strain_at_peak=float(fstate[loop.F_STRAIN_AT_PEAK]),
                 log_ebar_at_peak=float(fstate[loop.F_LOG_EBAR_AT_PEAK]), rec=rec,
-                snaps=snaps, log_modulus_at_peak=logm_at_peak)
+                snaps=snaps, log_modulus_at_peak=logm_at_peak,
+                quiet_searches=int(istate[loop.I_QUIET_SEARCHES]))
 
 
 def _result(model, o: dict, wall_s: float) -> SampleResult:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .search import trigger_min, update_argmax
+from .search import argmax_excluding, argmax_with, coulomb_at, trigger_min, update_argmax
 
 YIELD, EXHAUSTED, MAX_EVENTS, FAILURE, SOFTENED, STOP_DBAR = 0, 1, 2, 3, 4, 5
 REASONS = {EXHAUSTED: "exhausted", MAX_EVENTS: "max_events", FAILURE: "failure",
@@ -26,16 +26,19 @@ REASONS = {EXHAUSTED: "exhausted", MAX_EVENTS: "max_events", FAILURE: "failure",
 N_FSTATE = 10
 # istate (int64): counters, the pending field update, and the flags of a YIELD
 (I_EVENTS, I_AVALANCHES, I_AV_SIZE, I_MAX_AV, I_PENDING_IY, I_PENDING_IX, I_TAU_POS, I_N_REC,
- I_NEED_REFRESH, I_NEED_REFILL, I_REC_FULL, I_SNAPSHOT) = range(12)
-N_ISTATE = 12
+ I_NEED_REFRESH, I_NEED_REFILL, I_REC_FULL, I_SNAPSHOT, I_QUIET_SEARCHES) = range(13)
+N_ISTATE = 13
 # fpar (float64): model constants
 (P_LOG_STEP, P_LOG_CAP, P_KAPPA, P_SINPHI, P_COSPHI, P_CONFINEMENT, P_NU, P_REFRESH_TOL,
  P_STOP_FRACTION, P_LOG_STOP, P_TINY) = range(11)
 N_FPAR = 11
 # ipar (int64): model switches
 (Q_MAX_EVENTS, Q_FAILURE_SIZE, Q_STRESS_CONTROL, Q_ESHELBY, Q_RENEWAL, Q_SI, Q_SNAPSHOT_EVERY,
- Q_RECORD) = range(8)
-N_IPAR = 8
+ Q_RECORD, Q_QUIET_SHORTCUT) = range(9)
+N_IPAR = 9
+#: search a runaway cell's next event in O(1) (see run_block; the same events either way,
+#: switched off only by bench/lattice_damage.py's A/B and the test that compares the two)
+QUIET_SHORTCUT = True
 # record buffers: rec_i columns (event, avalanche, site), rec_f (load, strain, stress_after, dbar)
 
 
@@ -86,6 +89,7 @@ def run_block(X, Y, prop_x, prop_y, threshold, logm, tau, active, source_f, sour
     max_events, failure_size = ipar[Q_MAX_EVENTS], ipar[Q_FAILURE_SIZE]
     stress_control, eshelby, renewal = ipar[Q_STRESS_CONTROL], ipar[Q_ESHELBY], ipar[Q_RENEWAL]
     si, snap_every, record = ipar[Q_SI], ipar[Q_SNAPSHOT_EVERY], ipar[Q_RECORD]
+    shortcut = ipar[Q_QUIET_SHORTCUT]
     load, strain = fstate[F_LOAD], fstate[F_STRAIN]
     lbar, lref, slope_sum = fstate[F_LOG_EBAR], fstate[F_LOG_EBAR_REF], fstate[F_SLOPE_SUM]
     peak, strain_pk, lbar_pk = fstate[F_PEAK], fstate[F_STRAIN_AT_PEAK], fstate[F_LOG_EBAR_AT_PEAK]
@@ -94,13 +98,32 @@ def run_block(X, Y, prop_x, prop_y, threshold, logm, tau, active, source_f, sour
                                    istate[I_MAX_AV])
     piy, pix, tpos, nrec = istate[I_PENDING_IY], istate[I_PENDING_IX], istate[I_TAU_POS], istate[I_N_REC]
     code = YIELD
+    # A cell that has run away (E -> 0 inside the final avalanche) reaches contrast terms that
+    # no longer change in floating point: its events then change no field and, under stress
+    # control, not the load, so every other cell's F stays what it was.  ``quiet`` is such a
+    # cell right after such an event; the best of the other cells is then kept (rest_*, valid
+    # for rest_site at rest_load) and the search is O(1) instead of O(N): the same events.
+    quiet, rest_site, rest_load, rest_i, rest_f = -1, -1, 0.0, -1, -np.inf
+    n_quiet = istate[I_QUIET_SEARCHES]
     while True:
         if n_ev >= max_events:
             code = MAX_EVENTS
             break
-        imax, fmax = update_argmax(X, Y, prop_x, prop_y, piy, pix, pdX, pdY, threshold, 1.0 - s,
-                                   1.0 + s, pc, load)
+        if quiet >= 0:
+            if rest_site != quiet or rest_load != load:
+                rest_i, rest_f = argmax_excluding(X, Y, threshold, 1.0 - s, 1.0 + s, pc, load,
+                                                  quiet)
+                rest_site, rest_load = quiet, load
+            f_quiet = coulomb_at(X, Y, threshold, 1.0 - s, 1.0 + s, pc, load, quiet // L,
+                                 quiet % L)
+            imax, fmax = argmax_with(rest_i, rest_f, quiet, f_quiet)
+            n_quiet += 1
+        else:
+            imax, fmax = update_argmax(X, Y, prop_x, prop_y, piy, pix, pdX, pdY, threshold,
+                                       1.0 - s, 1.0 + s, pc, load)
+            rest_site = -1
         piy, pix, pdX, pdY = -1, 0, 0.0, 0.0
+        quiet = -1
         if imax >= 0 and fmax > tiny:
             site = imax
             av_size += 1
@@ -142,10 +165,15 @@ def run_block(X, Y, prop_x, prop_y, threshold, logm, tau, active, source_f, sour
                 go, gn = -0.5 * go, -0.5 * gn
             source_f[iy, ix], source_g[iy, ix] = fn, gn
             piy, pix, pdX, pdY = iy, ix, fn - fo, gn - go
+            if shortcut and fn - fo == 0.0 and gn - go == 0.0:
+                quiet = site
         n_ev += 1
         if not stress_control:
             cu, cv = compliance(lbar, nu)
-            load = (strain - cv * pc) / cu
+            load_new = (strain - cv * pc) / cu
+            if load_new != load:
+                quiet = -1
+            load = load_new
         if record:
             rec_i[nrec, 0], rec_i[nrec, 1], rec_i[nrec, 2] = n_ev, n_av, site
             rec_f[nrec, 0], rec_f[nrec, 1], rec_f[nrec, 2] = ev_load, strain, load
@@ -174,4 +202,5 @@ def run_block(X, Y, prop_x, prop_y, threshold, logm, tau, active, source_f, sour
         n_ev, n_av, av_size, max_av)
     istate[I_PENDING_IY], istate[I_PENDING_IX] = piy, pix
     istate[I_TAU_POS], istate[I_N_REC] = tpos, nrec
+    istate[I_QUIET_SEARCHES] = n_quiet
     return code

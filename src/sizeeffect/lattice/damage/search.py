@@ -108,6 +108,41 @@ def update_argmax(X, Y, prop_x, prop_y, iy, ix, dX, dY, threshold, c1, c2, confi
 
 
 @njit(cache=True)
+def coulomb_at(X, Y, threshold, c1, c2, confinement, load, iy, ix):
+    """F(load) of one site (the expression of :func:`_coulomb_row`, to the bit)."""
+    rx, ry = X[iy, ix], Y[iy, ix]
+    return (c1 + rx - ry) * load - (confinement * (c2 + rx + ry) + threshold[iy, ix])
+
+
+@njit(cache=True)
+def argmax_excluding(X, Y, threshold, c1, c2, confinement, load, skip):
+    """(flat index, F) of the largest F over every site but ``skip``, the first in row-major
+    order on ties ((-1, -inf) if none is larger than -inf); F as in :func:`update_argmax`."""
+    L = X.shape[0]
+    fmax, imax = -INF, -1
+    for y in range(L):
+        for x in range(L):
+            i = y * L + x
+            if i == skip:
+                continue
+            f = coulomb_at(X, Y, threshold, c1, c2, confinement, load, y, x)
+            if f > fmax:
+                fmax, imax = f, i
+    return imax, fmax
+
+
+@njit(cache=True)
+def argmax_with(rest_i, rest_f, site, f_site):
+    """What :func:`update_argmax` returns, from the best of the other sites (rest_i, rest_f:
+    :func:`argmax_excluding`) and the F of ``site`` itself."""
+    if f_site > rest_f or (f_site == rest_f and site < rest_i):
+        return site, f_site
+    if rest_i < 0:
+        return -1, -INF
+    return rest_i, rest_f
+
+
+@njit(cache=True)
 def trigger_min(X, Y, threshold, c1, c2, confinement, load):
     """Smallest load s* > ``load`` at which F(s*) = 0 (same F as :func:`update_argmax`),
     over the sites with F(load) < 0 and a positive slope.  Returns (flat index, s*)."""
