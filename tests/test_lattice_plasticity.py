@@ -136,6 +136,46 @@ def test_max_events_stops_at_end_of_avalanche():
     assert r.events >= 50 and r.events - r.avalanches["size"].iloc[-1] < 50
 
 
+def test_periodic_extent_is_the_radius_of_gyration_and_ignores_the_boundary():
+    n = 64
+    ys, xs = np.mgrid[0:5, 0:3]  # a 3 x 5 block: R_g^2 = (3^2 - 1)/12 + (5^2 - 1)/12
+    exact = np.sqrt((9 - 1) / 12 + (25 - 1) / 12)
+
+    def extent(x, y):
+        t = 2 * np.pi / n
+        return core.periodic_extent(np.cos(t * x).sum(), np.sin(t * x).sum(),
+                                    np.cos(t * y).sum(), np.sin(t * y).sum(), x.size, n)
+
+    inside = extent(xs.ravel() + 30, ys.ravel() + 20)
+    assert inside == pytest.approx(exact, rel=2e-3)  # small against n: the plain R_g
+    across = extent((xs.ravel() + 62) % n, (ys.ravel() + 61) % n)  # wraps both edges
+    assert across == pytest.approx(inside, rel=1e-12)
+    assert core.periodic_extent(1.0, 0.0, 1.0, 0.0, 1, n) == 0.0
+
+
+def test_avalanche_extent_is_that_of_its_plastic_strain_increment():
+    """The extent of avalanche k equals the radius of gyration of the events it adds to eps_p
+    (fixed increments: event counts = d eps_p / increment), from two runs that stop at the
+    ends of avalanches k - 1 and k."""
+    kw = dict(increment_law="fixed", increment=0.1)
+    full = pl.run(48, 3, max_events=4000, **kw)
+    av = full.avalanches
+    k = int(av["size"].iloc[:-1].to_numpy().argmax())  # a large one, not the last
+    assert av["size"].iloc[k] > 20
+    before = pl.run(48, 3, max_events=int(av["size"].iloc[:k].sum()), **kw)
+    after = pl.run(48, 3, max_events=int(av["size"].iloc[:k + 1].sum()), **kw)
+    assert len(before.avalanches) == k and len(after.avalanches) == k + 1
+    counts = np.rint((after.eps_p - before.eps_p) / 0.1).astype(int)
+    y, x = np.nonzero(counts)
+    w = counts[y, x]
+    t = 2 * np.pi / 48
+    ref = core.periodic_extent((w * np.cos(t * x)).sum(), (w * np.sin(t * x)).sum(),
+                               (w * np.cos(t * y)).sum(), (w * np.sin(t * y)).sum(), w.sum(), 48)
+    assert w.sum() == av["size"].iloc[k]
+    assert av["extent"].iloc[k] == pytest.approx(ref, rel=1e-9) and ref > 1.0
+    assert (av["extent"][av["size"] == 1] == 0).all()
+
+
 # --------------------------------------------------------------------- randomness
 def test_same_seed_same_result_and_seedsequence():
     a = pl.simulate(24, 9, max_strain=2.0)

@@ -69,7 +69,7 @@ def simulate(size: int, seed, **params) -> SampleResult:
     ``mean_plastic_strain``, ``stop`` (max_strain|max_stress|max_events|failure), ``wall_s``.
     curves: one row per avalanche (``strain``: deviatoric strain at its start,
     ``stress_start``, ``stress_end``: axial stress before and after, ``size``, ``slip``,
-    ``plastic_strain``, ``site``).  fields: ``eps_p`` (L x L).
+    ``plastic_strain``, ``site``, ``extent``).  fields: ``eps_p`` (L x L).
     """
     t0 = time.perf_counter()
     prm = validate(size, **params)

@@ -30,8 +30,11 @@ STOP_EVENTS = 2  # max_events reached (at the end of an avalanche)
 BUFFER_FULL = 3  # the avalanche buffer is full: flush and call again
 STOP_FAILURE = 4  # an avalanche reached failure_size events (stress control: it does not stop)
 
-# indices into the float state vector
-S_TAU_EXT, S_EPS, S_SUM_EP, S_AV_STRAIN, S_AV_START, S_AV_SLIP, S_XMIN = range(7)
+# indices into the float state vector (S_AV_CX ... S_AV_SY: the running sums of cos and sin of
+# 2 pi x / L and 2 pi y / L over the events of the avalanche in progress, for its extent)
+(S_TAU_EXT, S_EPS, S_SUM_EP, S_AV_STRAIN, S_AV_START, S_AV_SLIP, S_XMIN, S_AV_CX, S_AV_SX,
+ S_AV_CY, S_AV_SY) = range(11)
+N_FSTATE = 11
 # indices into the int state vector
 I_JMIN, I_IN_AV, I_AV_SIZE, I_EVENTS, I_N_AV, I_AV_SITE = range(6)
 
@@ -121,8 +124,23 @@ def argmin_flat(x):
 
 
 @njit(cache=True)
+def periodic_extent(cx, sx, cy, sy, events, n):
+    """Radius of gyration (cells) of ``events`` events on a periodic n x n lattice from the
+    sums of cos and sin of their angles 2 pi x / n and 2 pi y / n: per axis, the circular
+    variance 2 (1 - |mean of e^{i theta}|) times (n / 2 pi)^2, which is the ordinary variance
+    of the coordinates for a cluster much smaller than n; 0 for one event (exactly: the
+    round-off of 1 - |e^{i theta}| would give ~1e-7 cells)."""
+    if events <= 1:
+        return 0.0
+    rx = min(np.hypot(cx, sx) / events, 1.0)
+    ry = min(np.hypot(cy, sy) / events, 1.0)
+    k = n / (2.0 * np.pi)
+    return k * np.sqrt(2.0 * (1.0 - rx) + 2.0 * (1.0 - ry))
+
+
+@njit(cache=True)
 def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
-               av_strain, av_start, av_end, av_size, av_slip, av_ep, av_site,
+               av_strain, av_start, av_end, av_size, av_slip, av_ep, av_site, av_extent,
                max_strain, max_events, unload=1.0, slope=1.0, offset=0.0, failure_size=0,
                renew=True, max_load=np.inf):
     """Extremal quasi-static driving under imposed strain, until a stop.
@@ -138,7 +156,8 @@ def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
     Consumes the pre-drawn thresholds ``new_tc`` and increments ``new_inc`` (one
     of each per event).  Completed avalanches are appended to the ``av_*``
     buffers (strain, start load, end load, number of events, summed slip,
-    mean plastic strain after, flat index iy * L + ix of the triggering site).  ``fstate``/``istate`` carry the scalar state
+    mean plastic strain after, flat index iy * L + ix of the triggering site, radius of
+    gyration of its events in cells, :func:`periodic_extent`).  ``fstate``/``istate`` carry the scalar state
     between calls.  Returns (status, draws used, avalanches written).
     """
     n = x.shape[0]
@@ -153,6 +172,9 @@ def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
     av_s0 = fstate[S_AV_START]
     slip = fstate[S_AV_SLIP]
     xmin = fstate[S_XMIN]
+    acx, asx, acy, asy = fstate[S_AV_CX], fstate[S_AV_SX], fstate[S_AV_CY], fstate[S_AV_SY]
+    cos_t = np.cos(2.0 * np.pi * np.arange(n) / n)
+    sin_t = np.sin(2.0 * np.pi * np.arange(n) / n)
     jmin = istate[I_JMIN]
     in_av = istate[I_IN_AV]
     size = istate[I_AV_SIZE]
@@ -177,6 +199,7 @@ def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
                 av_slip[written] = slip
                 av_ep[written] = sum_ep / nsite
                 av_site[written] = site
+                av_extent[written] = periodic_extent(acx, asx, acy, asy, size, n)
                 written += 1
                 n_av += 1
                 in_av = 0
@@ -198,6 +221,7 @@ def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
             site = jmin
             size = 0
             slip = 0.0
+            acx = asx = acy = asy = 0.0
         if used >= new_tc.shape[0]:
             status = NEED_RANDOM
             break
@@ -212,6 +236,12 @@ def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
             xf[j] += tc - tcf[j]
             tcf[j] = tc
         jmin, xmin = apply_event(x, g2, j, d)
+        jy = j // n
+        jx = j - jy * n
+        acx += cos_t[jx]
+        asx += sin_t[jx]
+        acy += cos_t[jy]
+        asy += sin_t[jy]
         size += 1
         slip += d
         events += 1
@@ -222,6 +252,7 @@ def run_events(x, eps_p, tau_c, g2, new_tc, new_inc, fstate, istate,
     fstate[S_AV_START] = av_s0
     fstate[S_AV_SLIP] = slip
     fstate[S_XMIN] = xmin
+    fstate[S_AV_CX], fstate[S_AV_SX], fstate[S_AV_CY], fstate[S_AV_SY] = acx, asx, acy, asy
     istate[I_JMIN] = jmin
     istate[I_IN_AV] = in_av
     istate[I_AV_SIZE] = size

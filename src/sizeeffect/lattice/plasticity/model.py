@@ -60,7 +60,8 @@ class PlasticityRun:
     load before the drop), ``stress_end`` (tau_ext after relaxation),
     ``size`` (number of events), ``slip`` (summed increments; the stress drop
     is slip / N), ``plastic_strain`` (<eps_p> after), ``site`` (flat index
-    iy * L + ix of the site that triggered it).
+    iy * L + ix of the site that triggered it), ``extent`` (radius of gyration of its
+    events, cells, periodic: :func:`.loop.periodic_extent`).
     eps_p, tau_el, tau_c: final fields (L x L).
     final_strain, final_stress: imposed strain and tau_ext at the end (a run
     stopped by max_strain is loaded elastically up to max_strain).
@@ -79,7 +80,7 @@ class PlasticityRun:
 
 
 AVALANCHE_COLUMNS = ("strain", "stress_start", "stress_end", "size", "slip", "plastic_strain",
-                     "site")
+                     "site", "extent")
 
 
 def drive(x, eps_p, tau_c, g, thresholds, increments, *, max_strain, max_events, unload=1.0,
@@ -94,13 +95,13 @@ def drive(x, eps_p, tau_c, g, thresholds, increments, *, max_strain, max_events,
     """
     propagator_rows = np.ascontiguousarray(np.concatenate([g, g], axis=1))  # each row twice
     j0, x0 = loop.argmin_flat(x)
-    fstate = np.zeros(7)
+    fstate = np.zeros(loop.N_FSTATE)
     fstate[loop.S_XMIN] = x0
     istate = np.zeros(6, dtype=np.int64)
     istate[loop.I_JMIN] = j0
     cap = _AVALANCHE_BUFFER
     bufs = ([np.empty(cap) for _ in range(3)] + [np.empty(cap, np.int64)]
-            + [np.empty(cap) for _ in range(2)] + [np.empty(cap, np.int64)])
+            + [np.empty(cap) for _ in range(2)] + [np.empty(cap, np.int64), np.empty(cap)])
     chunks = []
     new_tc = new_inc = np.empty(0)
     pos = 0
