@@ -173,3 +173,31 @@ def test_below_threshold_the_sample_arrests_with_more_slip_closer_to_it():
     # above the sample's failure stress the cap changes nothing
     over = co.simulate(32, 4, control="stress", max_stress=sc * 1.01)
     assert over.strength == sc and over.scalars["failed"]
+
+
+def test_threshold_study_collapse_recovers_known_exponents():
+    """validation/coulomb_threshold.py's collapse S* = L^d_f g(eps L^(1/nu)) recovers the
+    exponents of synthetic cutoffs built with nu = 1.3, d_f = 1.6 (g(x) = x^-1.2 (1 + x)^-0.5,
+    5 % noise), and the avalanche-extent estimator gives the radius of gyration weighted by
+    size."""
+    import sys
+    from pathlib import Path
+
+    import pandas as pd
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "validation"))
+    from coulomb_threshold import collapse_exponents, xi_per_bin
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for L in (32, 64, 128, 256):
+        for eps in np.geomspace(0.002, 0.5, 8):
+            x = eps * L ** (1 / 1.3)
+            s = L ** 1.6 * x ** -1.2 * (1 + x) ** -0.5 * np.exp(0.05 * rng.standard_normal())
+            rows.append(dict(L=L, eps=eps, avalanches=100, size_cutoff=s))
+    nu, d_f, _ = collapse_exponents(pd.DataFrame(rows))
+    assert nu == pytest.approx(1.3, rel=0.08) and d_f == pytest.approx(1.6, rel=0.05)
+    av = pd.DataFrame(dict(eps=[0.2, 0.25, 0.02], size=[1, 3, 2], extent=[0.0, 2.0, 5.0]))
+    c, xi, count, largest, cutoff = xi_per_bin(av, edges=np.array([0.01, 0.1, 1.0]))
+    assert list(count) == [1, 2] and xi[1] == pytest.approx(np.sqrt(3 * 4 / 4))
+    assert xi[0] == 5.0 and cutoff[1] == pytest.approx((1 + 9) / 4) and largest[1] == 2.0
