@@ -255,34 +255,36 @@ def extent(argv):
             rep = sizeeffect.fit(sub, laws="depinning", bootstrap=a.bootstrap)
             print(f"strengths, L >= {L0}:")
             print(rep.report())
-    _figure(curves, slope, a.figure)
+    figure(tab, a.figure)
     return tab, rep
 
 
-def _figure(curves, nu, path):
+def figure(tab, path):
     """xi / L against eps (a size-free correlation length would fan out as 1/L) and the
-    avalanche size cutoff S* against eps, one line per L."""
+    avalanche size cutoff S* against eps, one line per L, from the per-bin table (the CSV of
+    ``extent``; validation/reproduction.py redraws it from docs/data/coulomb_extent.csv)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for L, (c, xi, cutoff, lo, hi) in curves.items():
-        ok = np.isfinite(xi)
-        ax[0].errorbar(c[ok], xi[ok] / L, yerr=[(xi[ok] - lo[ok]) / L, (hi[ok] - xi[ok]) / L],
+    for L, g in tab.groupby("L"):
+        g = g[np.isfinite(g["xi"])]
+        c, xi = g["eps"].to_numpy(), g["xi"].to_numpy()
+        ax[0].errorbar(c, xi / L, yerr=[(xi - g["xi_lo"]) / L, (g["xi_hi"] - xi) / L],
                        marker="o", capsize=2, label=f"L = {L}")
-        ax[1].plot(c[ok], cutoff[ok], "o-", label=f"L = {L}")
+        ax[1].plot(c, g["size_cutoff"], "o-", label=f"L = {L}")
     ax[0].axhline(1 / np.pi, color="grey", ls=":", label="events spread uniformly (L/pi)")
     ax[0].set(xscale="log", xlabel="distance to threshold eps = 1 - s/sigma_c",
               ylabel="xi / L", title="avalanche extent (size-weighted radius of gyration)")
     ax[1].set(xscale="log", yscale="log", xlabel="eps", ylabel="S* = <S^2>/<S> (events)",
-              title="avalanche size cutoff"
-              + (f" (nu_xi = {-nu:.2f})" if np.isfinite(nu) else ""))
+              title="avalanche size cutoff")
     for x in ax:
         x.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(argv=None):

@@ -35,6 +35,9 @@ size, and the skewness of the strength (the failure-route table).
 others as they were.
 Lattice extras: ``repro_lattice_lengths.png`` (L_A and L_B against the disorder, with the SI's
 L ~ (disorder)^nu slope from the fitted nu).
+Approach to threshold (issue 19): ``coulomb_extent.png`` redrawn from
+``docs/data/coulomb_extent.csv``, the table that ``validation/coulomb_threshold.py extent``
+measures (runs of the Coulomb model, not a campaign store).
 """
 
 from __future__ import annotations
@@ -687,6 +690,11 @@ def main(argv=None):
         out.append("## lattice length scales against the disorder\n")
         out.append(md_table(["model", "scale", "disorder 0.2 → 0.5", "ratio",
                              "SI: (0.5/0.2)^nu"], lattice_lengths(lattice)) + "\n")
+    threshold = DATA / "coulomb_extent.csv"  # issue 19, approach to threshold
+    if threshold.exists():
+        from coulomb_threshold import figure as threshold_figure
+
+        threshold_figure(pd.read_csv(threshold), FIG / "coulomb_extent.png")
     text = "\n".join(out)
     path = DATA / "repro_tables.md"
     if set(a.only) != set(STORES) and path.exists():
