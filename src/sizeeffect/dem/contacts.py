@@ -165,13 +165,15 @@ def _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_, sqm
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                 spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
-                dt_spring, chunk_max, chunk_sum):
+                dt_spring, chunk_max, chunk_sum, scatter, force, torque_sum):
     """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
     ``buf``: CHUNK_BUFFERS * PAIR_CHUNK floats of work space) in three passes: the grains'
     data of each pair into contiguous buffers (indexed loads), the contact law on the block
     (:func:`_contact_law`, vectorised), then the forces written back and the chunk's
     largest overlap and stress sums in pair order (pairs out of contact add exact zeros:
-    a sum that starts at +0 never becomes -0, so the sums equal those over contacts only)."""
+    a sum that starts at +0 never becomes -0, so the sums equal those over contacts only).
+    ``scatter``: the write-back also adds each pair's force to its two grains (see
+    :func:`pair_forces_flat`; ``force`` flat 2N, ``torque_sum`` N)."""
     lo = c * PAIR_CHUNK
     hi = min(pair_i.shape[0], lo + PAIR_CHUNK)
     m = hi - lo
@@ -212,11 +214,22 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
     cyy = 0.0
     q = U(0)
     while q < mu_:
-        p2 = (base + q) * U2
+        p = base + q
+        p2 = p * U2
         fx = fx_[q]
         fy = fy_[q]
         pair_f[p2] = fx
         pair_f[p2 + U1] = fy
+        if scatter:
+            ft = pair_ft[p]
+            j = U(pair_j[p])
+            force[j * U2] += fx
+            force[j * U2 + U1] += fy
+            torque_sum[j] += ft
+            i = U(pair_i[p])
+            force[i * U2] -= fx
+            force[i * U2 + U1] -= fy
+            torque_sum[i] += ft
         lx = lx_[q]
         ly = ly_[q]
         cxx += fx * lx
@@ -242,15 +255,24 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
         buf = np.empty(CHUNK_BUFFERS * PAIR_CHUNK)
         _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                     spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
-                    dt_spring, chunk_max, chunk_sum)
+                    dt_spring, chunk_max, chunk_sum, False, pair_f, pair_fn)
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy")
 def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                      spring, pair_f, pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum,
-                     serial):
+                     serial, force, torque_sum):
     """:func:`pair_forces` on flat (C-order raveled) ``pk`` (8N), ``pair_shift`` and
-    ``pair_f`` (2P): what the compiled step loop calls, with views made once per run."""
+    ``pair_f`` (2P): what the compiled step loop calls, with views made once per run.
+
+    When ``serial`` it also sums the forces on the grains: ``force`` (flat 2N) <- sum over
+    the pairs of each grain of +f (as j) and -f (as i), ``torque_sum`` (N) <- sum of f_t, each
+    grain's terms added in pair order.  Pairs are sorted by (i, j), so a grain x receives
+    first its pairs as j (increasing i < x), then its row as i (increasing j): the very
+    operations, in the very order, of the per-grain gather (:func:`.integrate._gather`),
+    which the parallel path keeps (a scatter would race) — the same bits, without the
+    gather's indexed loads and its loops of unpredictable length.  Not serial: ``force``
+    and ``torque_sum`` are not touched."""
     npair = pair_i.shape[0]
     nchunk = (npair + PAIR_CHUNK - 1) // PAIR_CHUNK
     chunk_max = np.zeros(max(nchunk, 1))
@@ -258,11 +280,13 @@ def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pai
     two_zeta_sqrt_kn = 2.0 * zeta * math.sqrt(kn)
     inv_kt = 1.0 / kt
     if serial:
+        force[:] = 0.0
+        torque_sum[:] = 0.0
         buf = np.empty(CHUNK_BUFFERS * PAIR_CHUNK)
         for c in range(nchunk):
             _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
                         pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
-                        inv_kt, mu, dt_spring, chunk_max, chunk_sum)
+                        inv_kt, mu, dt_spring, chunk_max, chunk_sum, True, force, torque_sum)
     else:
         _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
                               pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt,
@@ -293,4 +317,5 @@ def pair_forces(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm
     """
     return pair_forces_flat(pk.reshape(-1), h00, h11, rate0, rate1, pair_i, pair_j,
                             pair_shift.reshape(-1), pair_sqm, spring, pair_f.reshape(-1),
-                            pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum, serial)
+                            pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum, serial,
+                            np.zeros(2 * pk.shape[0]), np.zeros(pk.shape[0]))

@@ -215,39 +215,46 @@ def _kick_drift(lo, hi, v, w, pk, wh, force, torque, inv_mass, inv_inertia, radi
 @nb.njit(cache=True, inline="always")
 def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius, kick,
                   pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00, h11, dt,
-                  half, ref_s, d2_):
+                  half, ref_s, d2_, summed):
     """Grains of chunk ``c`` (see :func:`_gather`; v, pk, force, pair_f, s, ref_s flat;
     ``d2_``: PARTICLE_CHUNK floats of work space) in three passes: the force and torque sums
     (indexed loads), the kick and drift (:func:`_kick_drift`, vectorised), then the kinetic
-    sums, the finiteness check and the largest displacement in grain order."""
+    sums, the finiteness check and the largest displacement in grain order.  ``summed``: the
+    pair kernel has already summed the forces (and the f_t into ``torque``; see
+    :func:`.contacts.pair_forces_flat`), so the first pass only makes the torques."""
     n = w.shape[0]
     lo = c * PARTICLE_CHUNK
     hi = min(n, lo + PARTICLE_CHUNK)
     i = U(lo)
     end = U(hi)
-    while i < end:
-        fx = 0.0
-        fy = 0.0
-        ft = 0.0
-        e = U(nbr_start[i])
-        e_end = U(nbr_start[i + U1])
-        while e < e_end:
-            p = U(nbr_pair[e])
-            fx += pair_f[p * U2]
-            fy += pair_f[p * U2 + U1]
-            ft += pair_ft[p]
-            e += U1
-        p = U(row_start[i])
-        p_end = U(row_start[i + U1])
-        while p < p_end:
-            fx -= pair_f[p * U2]
-            fy -= pair_f[p * U2 + U1]
-            ft += pair_ft[p]
-            p += U1
-        force[i * U2] = fx
-        force[i * U2 + U1] = fy
-        torque[i] = -radius[i] * ft
-        i += U1
+    if summed:
+        while i < end:
+            torque[i] = -radius[i] * torque[i]
+            i += U1
+    else:
+        while i < end:
+            fx = 0.0
+            fy = 0.0
+            ft = 0.0
+            e = U(nbr_start[i])
+            e_end = U(nbr_start[i + U1])
+            while e < e_end:
+                p = U(nbr_pair[e])
+                fx += pair_f[p * U2]
+                fy += pair_f[p * U2 + U1]
+                ft += pair_ft[p]
+                e += U1
+            p = U(row_start[i])
+            p_end = U(row_start[i + U1])
+            while p < p_end:
+                fx -= pair_f[p * U2]
+                fy -= pair_f[p * U2 + U1]
+                ft += pair_ft[p]
+                p += U1
+            force[i * U2] = fx
+            force[i * U2 + U1] = fy
+            torque[i] = -radius[i] * ft
+            i += U1
     _kick_drift(lo, hi, v, w, pk, wh, force, torque, inv_mass, inv_inertia, radius, kick,
                 drift, s, h00, h11, dt, half, ref_s, d2_)
     kxx = 0.0
@@ -288,7 +295,7 @@ def _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_in
         d2_ = np.empty(PARTICLE_CHUNK)
         _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius,
                       kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00,
-                      h11, dt, half, ref_s, d2_)
+                      h11, dt, half, ref_s, d2_, False)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -300,7 +307,8 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
     is i), so the result does not depend on when the list was built.
     sums[0:3] <- sum m v (x) v (xx, xy, yy); sums[3] <- 1 if a force or velocity is not
     finite; sums[4] <- max |h (s - s_ref)|^2 after the drift.  ``fl``: the flat views
-    (:data:`Flat`) of ``g`` and ``pairs``; ``serial``: no parallel launch.
+    (:data:`Flat`) of ``g`` and ``pairs``; ``serial``: no parallel launch, and the pair
+    kernel has summed the forces already (the same operations in the same order).
     """
     n = g.omega.shape[0]
     nchunk = (n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK
@@ -312,7 +320,7 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
             _gather_chunk(c, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque, g.mass,
                           g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
                           pairs.row_start, pairs.j_start, pairs.j_pair, acc, drift, fl.s, h00,
-                          h11, dt, half, fl.ref_s, d2_)
+                          h11, dt, half, fl.ref_s, d2_, True)
     else:
         _gather_parallel(nchunk, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque,
                          g.mass, g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
@@ -392,7 +400,7 @@ def _forces(g, fl, pairs, cell, num, dt_spring, csum):
     return pair_forces_flat(fl.packed, cell.lengths[0], cell.lengths[1], cell.rate[0],
                             cell.rate[1], pairs.i, pairs.j, fl.shift, pairs.sqrt_mass,
                             pairs.spring, fl.f, pairs.fn, pairs.ft, num.kn, num.kt, num.zeta,
-                            num.mu, dt_spring, csum, num.serial)
+                            num.mu, dt_spring, csum, num.serial, fl.force, g.torque)
 
 
 @nb.njit(cache=True)
