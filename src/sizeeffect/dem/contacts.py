@@ -29,6 +29,10 @@ from ..errors import InputError
 
 #: pairs handled per parallel work item (fixed, so results do not depend on the thread count)
 PAIR_CHUNK = 1024
+#: distance (floats) between the work buffers of a chunk: a chunk plus 3 cache lines, so that
+#: the buffers' q-th elements do not all fall into the same L1 set (at a stride of 8 KB the
+#: 10 buffers map onto one set of the 8-way L1 and evict each other)
+BUFFER_STRIDE = PAIR_CHUNK + 24
 
 
 @dataclass(frozen=True)
@@ -167,7 +171,7 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
                 spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
                 dt_spring, chunk_max, chunk_sum, scatter, force, torque_sum):
     """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
-    ``buf``: CHUNK_BUFFERS * PAIR_CHUNK floats of work space) in three passes: the grains'
+    ``buf``: CHUNK_BUFFERS * BUFFER_STRIDE floats of work space) in three passes: the grains'
     data of each pair into contiguous buffers (indexed loads), the contact law on the block
     (:func:`_contact_law`, vectorised), then the forces written back and the chunk's
     largest overlap and stress sums in pair order (pairs out of contact add exact zeros:
@@ -178,15 +182,15 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
     hi = min(pair_i.shape[0], lo + PAIR_CHUNK)
     m = hi - lo
     lx_ = buf[0:m]
-    ly_ = buf[PAIR_CHUNK:PAIR_CHUNK + m]
-    rsum_ = buf[2 * PAIR_CHUNK:2 * PAIR_CHUNK + m]
-    dvpx_ = buf[3 * PAIR_CHUNK:3 * PAIR_CHUNK + m]
-    dvpy_ = buf[4 * PAIR_CHUNK:4 * PAIR_CHUNK + m]
-    dvhx_ = buf[5 * PAIR_CHUNK:5 * PAIR_CHUNK + m]
-    dvhy_ = buf[6 * PAIR_CHUNK:6 * PAIR_CHUNK + m]
-    rw_ = buf[7 * PAIR_CHUNK:7 * PAIR_CHUNK + m]
-    fx_ = buf[8 * PAIR_CHUNK:8 * PAIR_CHUNK + m]
-    fy_ = buf[9 * PAIR_CHUNK:9 * PAIR_CHUNK + m]
+    ly_ = buf[BUFFER_STRIDE:BUFFER_STRIDE + m]
+    rsum_ = buf[2 * BUFFER_STRIDE:2 * BUFFER_STRIDE + m]
+    dvpx_ = buf[3 * BUFFER_STRIDE:3 * BUFFER_STRIDE + m]
+    dvpy_ = buf[4 * BUFFER_STRIDE:4 * BUFFER_STRIDE + m]
+    dvhx_ = buf[5 * BUFFER_STRIDE:5 * BUFFER_STRIDE + m]
+    dvhy_ = buf[6 * BUFFER_STRIDE:6 * BUFFER_STRIDE + m]
+    rw_ = buf[7 * BUFFER_STRIDE:7 * BUFFER_STRIDE + m]
+    fx_ = buf[8 * BUFFER_STRIDE:8 * BUFFER_STRIDE + m]
+    fy_ = buf[9 * BUFFER_STRIDE:9 * BUFFER_STRIDE + m]
     base = U(lo)
     mu_ = U(m)
     q = U(0)
@@ -252,7 +256,7 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
                           pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
                           inv_kt, mu, dt_spring, chunk_max, chunk_sum):
     for c in nb.prange(nchunk):
-        buf = np.empty(CHUNK_BUFFERS * PAIR_CHUNK)
+        buf = np.empty(CHUNK_BUFFERS * BUFFER_STRIDE)
         _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                     spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
                     dt_spring, chunk_max, chunk_sum, False, pair_f, pair_fn)
@@ -282,7 +286,7 @@ def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pai
     if serial:
         force[:] = 0.0
         torque_sum[:] = 0.0
-        buf = np.empty(CHUNK_BUFFERS * PAIR_CHUNK)
+        buf = np.empty(CHUNK_BUFFERS * BUFFER_STRIDE)
         for c in range(nchunk):
             _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
                         pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
