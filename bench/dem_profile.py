@@ -88,14 +88,15 @@ def main(argv=None):
     s_copy = g.s.copy()
 
     fl = integrate.flat_views(g, pairs)
+    work = integrate.new_work(n)
     fl_copy = fl._replace(s=s_copy.reshape(-1))
 
     def pair_kernel():
-        integrate._forces(g, fl, pairs, cell, num, num.dt, csum)
+        integrate._forces(g, fl, pairs, cell, num, num.dt, csum, work)
 
     def gather_drift():
         integrate._gather(g, fl_copy, pairs, 0.0, True, cell.lengths[0], cell.lengths[1], 0.0,
-                          sums, True)
+                          sums, True, work)
 
     rate = np.zeros(2)
     lengths = cell.lengths.copy()

@@ -117,22 +117,30 @@ U8 = np.uint64(8)
 CHUNK_BUFFERS = 10
 
 
+#: offsets (floats) of the work buffers in ``buf``
+B_LX, B_LY, B_RSUM, B_DVPX, B_DVPY, B_DVHX, B_DVHY, B_RW, B_FX, B_FY = (
+    k * BUFFER_STRIDE for k in range(CHUNK_BUFFERS))
+
+
 @nb.njit(cache=True, fastmath=False, error_model="numpy")
-def _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_, sqm, spring, fn_,
-                 ft_, rate0, rate1, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring):
-    """The contact law on a block of pairs, branch-free so that LLVM vectorises it (4 pairs
-    per AVX2 instruction, square root and division included).  Every pair is evaluated;
-    a pair out of contact (|l| > R_i + R_j) then gets zero spring, forces and overlap, as the
-    scalar ``if`` did: the same IEEE operations in the same order, so the same bits.
-    In: branch vector, R_i + R_j, velocity differences j - i, R w sums, sqrt(m_ij), springs;
-    out: springs, f (x, y) into ``fx_``/``fy_``, f_n, f_t, and the overlap into ``rsum_``."""
+def _contact_law(buf, lo, m, sqm, spring, fn_, ft_, rate0, rate1, kn, kt, two_zeta_sqrt_kn,
+                 inv_kt, mu, dt_spring):
+    """The contact law on the ``m`` pairs ``lo..lo+m-1`` of a chunk, branch-free so that
+    LLVM vectorises it (4 pairs per AVX2 instruction, square root and division included).
+    Every pair is evaluated; a pair out of contact (|l| > R_i + R_j) then gets zero spring,
+    forces and overlap, as the scalar ``if`` did: the same IEEE operations in the same
+    order, so the same bits.  In (``buf``, see :func:`_pair_chunk`): branch vector,
+    R_i + R_j, velocity differences j - i, R w sums; sqrt(m_ij) and springs (pair arrays);
+    out: springs, f_n, f_t (pair arrays), f (x, y) and the overlap (into R_i + R_j) in
+    ``buf``.  Offsets, not slices: a slice costs two atomic reference counts."""
     mkt = -kt
-    n = U(lx_.shape[0])
+    n = U(m)
     q = U(0)
+    b = U(lo)
     while q < n:
-        lx = lx_[q]
-        ly = ly_[q]
-        rsum = rsum_[q]
+        lx = buf[U(B_LX) + q]
+        ly = buf[U(B_LY) + q]
+        rsum = buf[U(B_RSUM) + q]
         r2 = lx * lx + ly * ly
         touching = not (r2 > rsum * rsum)
         r = math.sqrt(r2)
@@ -143,12 +151,12 @@ def _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_, sqm
         # relative velocity of j's contact point with respect to i's (affine part included)
         ax = rate0 * lx
         ay = rate1 * ly
-        ddelta = -((dvpx_[q] + ax) * nx + (dvpy_[q] + ay) * ny)
-        fn = kn * delta + two_zeta_sqrt_kn * sqm[q] * ddelta
+        ddelta = -((buf[U(B_DVPX) + q] + ax) * nx + (buf[U(B_DVPY) + q] + ay) * ny)
+        fn = kn * delta + two_zeta_sqrt_kn * sqm[b + q] * ddelta
         fn = 0.0 if fn < 0.0 else fn
         # t = (-ny, nx)
-        vt = -(dvhx_[q] + ax) * ny + (dvhy_[q] + ay) * nx - rw_[q]
-        u = spring[q] + vt * dt_spring
+        vt = -(buf[U(B_DVHX) + q] + ax) * ny + (buf[U(B_DVHY) + q] + ay) * nx - buf[U(B_RW) + q]
+        u = spring[b + q] + vt * dt_spring
         ft = mkt * u
         lim = mu * fn
         above = ft > lim
@@ -157,40 +165,31 @@ def _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_, sqm
         ft = lim if above else (-lim if below else ft)
         fx = fn * nx - ft * ny
         fy = fn * ny + ft * nx
-        spring[q] = u if touching else 0.0
-        fn_[q] = fn if touching else 0.0
-        ft_[q] = ft if touching else 0.0
-        fx_[q] = fx if touching else 0.0
-        fy_[q] = fy if touching else 0.0
-        rsum_[q] = delta if touching else 0.0
+        spring[b + q] = u if touching else 0.0
+        fn_[b + q] = fn if touching else 0.0
+        ft_[b + q] = ft if touching else 0.0
+        buf[U(B_FX) + q] = fx if touching else 0.0
+        buf[U(B_FY) + q] = fy if touching else 0.0
+        buf[U(B_RSUM) + q] = delta if touching else 0.0
         q += U1
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                 spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
-                dt_spring, chunk_max, chunk_sum, scatter, force, torque_sum):
+                dt_spring, scatter, force, torque_sum):
     """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
-    ``buf``: CHUNK_BUFFERS * BUFFER_STRIDE floats of work space) in three passes: the grains'
-    data of each pair into contiguous buffers (indexed loads), the contact law on the block
-    (:func:`_contact_law`, vectorised), then the forces written back and the chunk's
-    largest overlap and stress sums in pair order (pairs out of contact add exact zeros:
-    a sum that starts at +0 never becomes -0, so the sums equal those over contacts only).
-    ``scatter``: the write-back also adds each pair's force to its two grains (see
-    :func:`pair_forces_flat`; ``force`` flat 2N, ``torque_sum`` N)."""
+    ``buf``: CHUNK_BUFFERS * BUFFER_STRIDE floats of work space, the buffers at the offsets
+    ``B_*``) in three passes: the grains' data of each pair into contiguous buffers
+    (indexed loads), the contact law on the block (:func:`_contact_law`, vectorised), then
+    the forces written back and the chunk's largest overlap and stress sums in pair order
+    (pairs out of contact add exact zeros: a sum that starts at +0 never becomes -0, so the
+    sums equal those over contacts only).  ``scatter``: the write-back also adds each pair's
+    force to its two grains (see :func:`pair_forces_flat`; ``force`` flat 2N, ``torque_sum``
+    N).  Returns (largest overlap, sum f_x l_x, f_x l_y, f_y l_x, f_y l_y)."""
     lo = c * PAIR_CHUNK
     hi = min(pair_i.shape[0], lo + PAIR_CHUNK)
     m = hi - lo
-    lx_ = buf[0:m]
-    ly_ = buf[BUFFER_STRIDE:BUFFER_STRIDE + m]
-    rsum_ = buf[2 * BUFFER_STRIDE:2 * BUFFER_STRIDE + m]
-    dvpx_ = buf[3 * BUFFER_STRIDE:3 * BUFFER_STRIDE + m]
-    dvpy_ = buf[4 * BUFFER_STRIDE:4 * BUFFER_STRIDE + m]
-    dvhx_ = buf[5 * BUFFER_STRIDE:5 * BUFFER_STRIDE + m]
-    dvhy_ = buf[6 * BUFFER_STRIDE:6 * BUFFER_STRIDE + m]
-    rw_ = buf[7 * BUFFER_STRIDE:7 * BUFFER_STRIDE + m]
-    fx_ = buf[8 * BUFFER_STRIDE:8 * BUFFER_STRIDE + m]
-    fy_ = buf[9 * BUFFER_STRIDE:9 * BUFFER_STRIDE + m]
     base = U(lo)
     mu_ = U(m)
     q = U(0)
@@ -199,18 +198,17 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
         i8 = U(pair_i[p]) * U8
         j8 = U(pair_j[p]) * U8
         p2 = p * U2
-        lx_[q] = h00 * (pk[j8] - pk[i8] + pair_shift[p2])
-        ly_[q] = h11 * (pk[j8 + U1] - pk[i8 + U1] + pair_shift[p2 + U1])
-        rsum_[q] = pk[i8 + U(PK_R)] + pk[j8 + U(PK_R)]
-        dvpx_[q] = pk[j8 + U(PK_VPX)] - pk[i8 + U(PK_VPX)]
-        dvpy_[q] = pk[j8 + U(PK_VPY)] - pk[i8 + U(PK_VPY)]
-        dvhx_[q] = pk[j8 + U(PK_VHX)] - pk[i8 + U(PK_VHX)]
-        dvhy_[q] = pk[j8 + U(PK_VHY)] - pk[i8 + U(PK_VHY)]
-        rw_[q] = pk[i8 + U(PK_RWH)] + pk[j8 + U(PK_RWH)]
+        buf[U(B_LX) + q] = h00 * (pk[j8] - pk[i8] + pair_shift[p2])
+        buf[U(B_LY) + q] = h11 * (pk[j8 + U1] - pk[i8 + U1] + pair_shift[p2 + U1])
+        buf[U(B_RSUM) + q] = pk[i8 + U(PK_R)] + pk[j8 + U(PK_R)]
+        buf[U(B_DVPX) + q] = pk[j8 + U(PK_VPX)] - pk[i8 + U(PK_VPX)]
+        buf[U(B_DVPY) + q] = pk[j8 + U(PK_VPY)] - pk[i8 + U(PK_VPY)]
+        buf[U(B_DVHX) + q] = pk[j8 + U(PK_VHX)] - pk[i8 + U(PK_VHX)]
+        buf[U(B_DVHY) + q] = pk[j8 + U(PK_VHY)] - pk[i8 + U(PK_VHY)]
+        buf[U(B_RW) + q] = pk[i8 + U(PK_RWH)] + pk[j8 + U(PK_RWH)]
         q += U1
-    _contact_law(lx_, ly_, rsum_, dvpx_, dvpy_, dvhx_, dvhy_, rw_, fx_, fy_,
-                 pair_sqm[lo:hi], spring[lo:hi], pair_fn[lo:hi], pair_ft[lo:hi], rate0, rate1,
-                 kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring)
+    _contact_law(buf, lo, m, pair_sqm, spring, pair_fn, pair_ft, rate0, rate1, kn, kt,
+                 two_zeta_sqrt_kn, inv_kt, mu, dt_spring)
     omax = 0.0
     cxx = 0.0
     cxy = 0.0
@@ -220,8 +218,8 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
     while q < mu_:
         p = base + q
         p2 = p * U2
-        fx = fx_[q]
-        fy = fy_[q]
+        fx = buf[U(B_FX) + q]
+        fy = buf[U(B_FY) + q]
         pair_f[p2] = fx
         pair_f[p2 + U1] = fy
         if scatter:
@@ -234,21 +232,17 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
             force[i * U2] -= fx
             force[i * U2 + U1] -= fy
             torque_sum[i] += ft
-        lx = lx_[q]
-        ly = ly_[q]
+        lx = buf[U(B_LX) + q]
+        ly = buf[U(B_LY) + q]
         cxx += fx * lx
         cxy += fx * ly
         cyx += fy * lx
         cyy += fy * ly
-        delta = rsum_[q]
+        delta = buf[U(B_RSUM) + q]
         if delta > omax:
             omax = delta
         q += U1
-    chunk_max[c] = omax
-    chunk_sum[c, 0] = cxx
-    chunk_sum[c, 1] = cxy
-    chunk_sum[c, 2] = cyx
-    chunk_sum[c, 3] = cyy
+    return omax, cxx, cxy, cyx, cyy
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False, error_model="numpy")
@@ -257,15 +251,21 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
                           inv_kt, mu, dt_spring, chunk_max, chunk_sum):
     for c in nb.prange(nchunk):
         buf = np.empty(CHUNK_BUFFERS * BUFFER_STRIDE)
-        _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
-                    spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
-                    dt_spring, chunk_max, chunk_sum, False, pair_f, pair_fn)
+        omax, cxx, cxy, cyx, cyy = _pair_chunk(
+            c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm, spring,
+            pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring, False,
+            pair_f, pair_fn)
+        chunk_max[c] = omax
+        chunk_sum[c, 0] = cxx
+        chunk_sum[c, 1] = cxy
+        chunk_sum[c, 2] = cyx
+        chunk_sum[c, 3] = cyy
 
 
 @nb.njit(cache=True, fastmath=False, error_model="numpy")
 def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                      spring, pair_f, pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum,
-                     serial, force, torque_sum):
+                     serial, force, torque_sum, buf):
     """:func:`pair_forces` on flat (C-order raveled) ``pk`` (8N), ``pair_shift`` and
     ``pair_f`` (2P): what the compiled step loop calls, with views made once per run.
 
@@ -275,28 +275,37 @@ def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pai
     first its pairs as j (increasing i < x), then its row as i (increasing j): the very
     operations, in the very order, of the per-grain gather (:func:`.integrate._gather`),
     which the parallel path keeps (a scatter would race) — the same bits, without the
-    gather's indexed loads and its loops of unpredictable length.  Not serial: ``force``
-    and ``torque_sum`` are not touched."""
+    gather's indexed loads and its loops of unpredictable length.  ``buf``: the serial
+    path's work space (CHUNK_BUFFERS * BUFFER_STRIDE floats, allocated once per run).  Not serial: ``force``,
+    ``torque_sum`` and ``buf`` are not touched.  The chunks' stress sums are added in chunk
+    order either way."""
     npair = pair_i.shape[0]
     nchunk = (npair + PAIR_CHUNK - 1) // PAIR_CHUNK
-    chunk_max = np.zeros(max(nchunk, 1))
-    chunk_sum = np.zeros((max(nchunk, 1), 4))
     two_zeta_sqrt_kn = 2.0 * zeta * math.sqrt(kn)
     inv_kt = 1.0 / kt
+    for k in range(4):
+        contact_sum[k] = 0.0
+    omax = 0.0
     if serial:
         force[:] = 0.0
         torque_sum[:] = 0.0
-        buf = np.empty(CHUNK_BUFFERS * BUFFER_STRIDE)
         for c in range(nchunk):
-            _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
-                        pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
-                        inv_kt, mu, dt_spring, chunk_max, chunk_sum, True, force, torque_sum)
-    else:
-        _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
-                              pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt,
-                              two_zeta_sqrt_kn, inv_kt, mu, dt_spring, chunk_max, chunk_sum)
-    for k in range(4):
-        contact_sum[k] = 0.0
+            m, cxx, cxy, cyx, cyy = _pair_chunk(
+                c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+                spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
+                dt_spring, True, force, torque_sum)
+            contact_sum[0] += cxx
+            contact_sum[1] += cxy
+            contact_sum[2] += cyx
+            contact_sum[3] += cyy
+            if m > omax:
+                omax = m
+        return omax
+    chunk_max = np.zeros(max(nchunk, 1))
+    chunk_sum = np.zeros((max(nchunk, 1), 4))
+    _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift,
+                          pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn,
+                          inv_kt, mu, dt_spring, chunk_max, chunk_sum)
     for c in range(chunk_sum.shape[0]):
         for k in range(4):
             contact_sum[k] += chunk_sum[c, k]
@@ -322,4 +331,5 @@ def pair_forces(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm
     return pair_forces_flat(pk.reshape(-1), h00, h11, rate0, rate1, pair_i, pair_j,
                             pair_shift.reshape(-1), pair_sqm, spring, pair_f.reshape(-1),
                             pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum, serial,
-                            np.zeros(2 * pk.shape[0]), np.zeros(pk.shape[0]))
+                            np.zeros(2 * pk.shape[0]), np.zeros(pk.shape[0]),
+                            np.empty(CHUNK_BUFFERS * BUFFER_STRIDE))

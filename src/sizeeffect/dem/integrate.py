@@ -27,8 +27,9 @@ import numpy as np
 
 from ..errors import InputError
 from .cell import STRESS, CellControl
-from .contacts import (PK_R, PK_RWH, PK_SX, PK_SY, PK_VHX, PK_VHY, PK_VPX, PK_VPY, U, U1, U2,
-                       U8, ContactLaw, pair_forces_flat, pair_sqrt_mass)
+from .contacts import (BUFFER_STRIDE, CHUNK_BUFFERS, PK_R, PK_RWH, PK_SX, PK_SY, PK_VHX,
+                       PK_VHY, PK_VPX, PK_VPY, U, U1, U2, U8, ContactLaw, pair_forces_flat,
+                       pair_sqrt_mass)
 from .neighbors import build_csr, build_pairs, transfer_springs
 from .particles import DemState
 
@@ -74,6 +75,10 @@ Numerics = namedtuple("Numerics", ["kn", "kt", "zeta", "mu", "dt", "skin", "over
 #: packed (8 a grain) and the pairs' ref_s, shift, f (2 a row); made once per run and after
 #: each rebuild (:func:`flat_views`), so each kernel indexes with constant strides
 Flat = namedtuple("Flat", ["s", "v", "force", "packed", "ref_s", "shift", "f"])
+#: work space of the step, allocated once per :func:`integrate` call (a step allocates
+#: nothing): the serial pair kernel's chunk buffers, the per-chunk sums of the gather
+#: (chunks of PARTICLE_CHUNK grains, 5 a chunk) and its displacement buffer
+Work = namedtuple("Work", ["pair_buf", "acc", "d2"])
 
 
 class BlowUpError(InputError):
@@ -299,7 +304,7 @@ def _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_in
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
+def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial, work):
     """Per-particle force/torque sums, second half kick (``kick`` = dt/2), kinetic sums, and
     when ``drift`` the half kick and drift of the next step (cell h00, h11 of that step).
 
@@ -312,10 +317,10 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
     """
     n = g.omega.shape[0]
     nchunk = (n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK
-    acc = np.zeros((max(nchunk, 1), 5))
+    acc = work.acc
     half = 0.5 * dt
     if serial:
-        d2_ = np.empty(PARTICLE_CHUNK)
+        d2_ = work.d2
         for c in range(nchunk):
             _gather_chunk(c, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque, g.mass,
                           g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
@@ -328,13 +333,21 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial):
                          h11, dt, half, fl.ref_s, )
     for k in range(5):
         sums[k] = 0.0
-    for c in range(acc.shape[0]):
+    for c in range(nchunk):
         for k in range(3):
             sums[k] += acc[c, k]
         if acc[c, 3] > 0:
             sums[3] = 1.0
         if acc[c, 4] > sums[4]:
             sums[4] = acc[c, 4]
+
+
+@nb.njit(cache=True)
+def new_work(n):
+    """The :data:`Work` space of a step of ``n`` grains."""
+    return Work(np.empty(CHUNK_BUFFERS * BUFFER_STRIDE),
+                np.zeros((max((n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK, 1), 5)),
+                np.empty(PARTICLE_CHUNK))
 
 
 @nb.njit(cache=True)
@@ -395,12 +408,13 @@ def _cell_update(hdiag, rate, stress_in, ctrl_kind, ctrl_value, ctrl_mass, ctrl_
 
 
 @nb.njit(cache=True)
-def _forces(g, fl, pairs, cell, num, dt_spring, csum):
+def _forces(g, fl, pairs, cell, num, dt_spring, csum, work):
     """Pair forces of the current packed grains; returns the largest overlap."""
     return pair_forces_flat(fl.packed, cell.lengths[0], cell.lengths[1], cell.rate[0],
                             cell.rate[1], pairs.i, pairs.j, fl.shift, pairs.sqrt_mass,
                             pairs.spring, fl.f, pairs.fn, pairs.ft, num.kn, num.kt, num.zeta,
-                            num.mu, dt_spring, csum, num.serial, fl.force, g.torque)
+                            num.mu, dt_spring, csum, num.serial, fl.force, g.torque,
+                            work.pair_buf)
 
 
 @nb.njit(cache=True)
@@ -419,6 +433,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
     cut = 2.0 * g.radius.max() + skin
     sums = np.zeros(5)
     csum = np.zeros(4)
+    work = new_work(n)
     rebuilds = 0
     status = 0
     done = 0
@@ -430,8 +445,8 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
     fl = flat_views(g, pairs)
     if do_init:
         _pack_static(g.s, g.v, g.omega, g.radius, g.packed, g.omega_half)
-        omax = _forces(g, fl, pairs, cell, num, 0.0, csum)
-        _gather(g, fl, pairs, 0.0, False, hdiag[0], hdiag[1], dt, sums, num.serial)
+        omax = _forces(g, fl, pairs, cell, num, 0.0, csum, work)
+        _gather(g, fl, pairs, 0.0, False, hdiag[0], hdiag[1], dt, sums, num.serial, work)
         _set_stress(cell.stress, csum, sums, hdiag[0] * hdiag[1])
         cell.stress_prev[:, :] = cell.stress
         if sums[3] > 0:
@@ -463,7 +478,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
         # pair forces
         hx = hdiag[0]
         hy = hdiag[1]
-        omax = _forces(g, fl, pairs, cell, num, dt, csum)
+        omax = _forces(g, fl, pairs, cell, num, dt, csum, work)
         # cell of the next step (from the stress of this step's start), then gather + drift
         more = step + 1 < nsteps
         if more:
@@ -472,7 +487,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
                 status = 3
                 more = False
         cell.stress_prev[:, :] = cell.stress
-        _gather(g, fl, pairs, 0.5 * dt, more, hdiag[0], hdiag[1], dt, sums, num.serial)
+        _gather(g, fl, pairs, 0.5 * dt, more, hdiag[0], hdiag[1], dt, sums, num.serial, work)
         d2 = sums[4]
         _set_stress(cell.stress, csum, sums, hx * hy)
         done += 1
