@@ -9,10 +9,12 @@ throughput run's slow axial compression with mu = 1, run a warm-up, then alterna
 runs for ``--rounds`` rounds.  Prints whether the state arrays (s, v, omega, force, torque,
 stress, springs) are the same bits after the warm-up and at the end, the CPU time per
 particle-step of each (fastest round; CPU time of this process, robust to other load) and
-``ratio_baseline_vs_this``.
+``ratio_baseline_vs_this``.  ``--test`` (with ``--sample``) runs the biaxial test itself instead
+(``BiaxialTest`` with its default parameters, the compiled test loop of each package, the
+state as prepared), so that the figure is the test's per particle-step.
 
     NUMBA_NUM_THREADS=1 .venv/bin/python bench/dem_ab.py --baseline 9e6dd9e \\
-        --packing /tmp/pack4096.h5 [--tile 3] [--sample FILE] [--threads 1]
+        --packing /tmp/pack4096.h5 [--tile 3] [--sample FILE [--test]] [--threads 1]
 """
 
 from __future__ import annotations
@@ -67,6 +69,20 @@ def simulation(mod, path: str, threads: int):
                           dt=base.dt, skin=tp.SKIN, threads=threads)
 
 
+class _Test:
+    """The biaxial test of a prepared sample, run like a :class:`Simulation` (``run(steps)``)."""
+
+    def __init__(self, mod, path: str, threads: int):
+        biaxial = importlib.import_module(mod.__name__ + ".biaxial")
+        sim, sample, _ = biaxial.load_sample(path)
+        sim.threads = threads
+        self.test = biaxial.BiaxialTest.start(sim, biaxial.BiaxialParams(), sample)
+        self.state = sim.state
+
+    def run(self, steps: int):
+        self.test.run(max_steps=steps)
+
+
 def same_bits(a, b) -> bool:
     return (all(np.asarray(getattr(a, k)).tobytes() == np.asarray(getattr(b, k)).tobytes()
                 for k in FIELDS)
@@ -79,6 +95,8 @@ def main(argv=None):
     ap.add_argument("--packing", help="throughput packing checkpoint (written if missing)")
     ap.add_argument("--tile", type=int, default=1)
     ap.add_argument("--sample", help="a prepared sample instead of the throughput packing")
+    ap.add_argument("--test", action="store_true",
+                    help="time the biaxial test of --sample (its compiled loop)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--work", type=float, default=8e6, help="particle-steps per timed run")
@@ -96,7 +114,8 @@ def main(argv=None):
                 dem.save_checkpoint(a.packing, packing)
         path = os.path.join(a.cache_dir, f"packing_tile{a.tile}.h5")
         dem.save_checkpoint(path, tp.tiled(packing, a.tile) if a.tile > 1 else packing)
-    sims = {"baseline": simulation(old, path, a.threads), "this": simulation(dem, path, a.threads)}
+    make = _Test if (a.test and a.sample) else simulation
+    sims = {"baseline": make(old, path, a.threads), "this": make(dem, path, a.threads)}
     for sim in sims.values():
         sim.run(300)
     print(f"baseline: {sha}")
