@@ -8,8 +8,9 @@ One step n -> n+1 (all inside one numba loop, three parallel passes):
    motion through the reduced coordinates), omega likewise;
 3. neighbour list rebuilt if the displacement bound exceeds the skin (:mod:`.neighbors`);
 4. pair forces (:func:`.contacts.pair_forces`);
-5. gather: per-particle sums in a fixed order, v = v_half + dt F/(2m), stress at n+1 — fused
-   with the drift (2.) of the next step, whose cell update (1.) only needs the stress at n.
+5. gather: per-particle sums in a fixed order (on one thread the pair kernel scatters them in
+   that order instead), v = v_half + dt F/(2m), stress at n+1 — fused with the drift (2.) of
+   the next step, whose cell update (1.) only needs the stress at n.
 
 Sums over particles run over fixed chunks, so a run gives the same bits for any thread count,
 and a run split by a checkpoint gives the same bits as an unbroken one.
