@@ -276,9 +276,9 @@ def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pai
     operations, in the very order, of the per-grain gather (:func:`.integrate._gather`),
     which the parallel path keeps (a scatter would race) — the same bits, without the
     gather's indexed loads and its loops of unpredictable length.  ``buf``: the serial
-    path's work space (CHUNK_BUFFERS * BUFFER_STRIDE floats, allocated once per run).  Not serial: ``force``,
-    ``torque_sum`` and ``buf`` are not touched.  The chunks' stress sums are added in chunk
-    order either way."""
+    path's work space (CHUNK_BUFFERS * BUFFER_STRIDE floats, allocated once per run).  Not
+    serial: ``force``, ``torque_sum`` and ``buf`` are not touched.  The chunks' stress sums
+    are added in chunk order either way."""
     npair = pair_i.shape[0]
     nchunk = (npair + PAIR_CHUNK - 1) // PAIR_CHUNK
     two_zeta_sqrt_kn = 2.0 * zeta * math.sqrt(kn)
