@@ -106,12 +106,7 @@ def main(argv=None):
     if a.sample:
         path = a.sample
     else:
-        if a.packing and os.path.exists(a.packing):
-            packing = dem.load_checkpoint(a.packing)
-        else:
-            packing = tp.dense_packing(4096)
-            if a.packing:
-                dem.save_checkpoint(a.packing, packing)
+        packing = tp.cached_packing(a.packing)
         path = os.path.join(a.cache_dir, f"packing_tile{a.tile}.h5")
         dem.save_checkpoint(path, tp.tiled(packing, a.tile) if a.tile > 1 else packing)
     make = _Test if (a.test and a.sample) else simulation

@@ -50,12 +50,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--orders", action="store_true")
     a = ap.parse_args(argv)
-    if a.packing and os.path.exists(a.packing):
-        base = dem.load_checkpoint(a.packing)
-    else:
-        base = tp.dense_packing(4096)
-        if a.packing:
-            dem.save_checkpoint(a.packing, base)
+    base = tp.cached_packing(a.packing)
     if a.tile > 1:
         base = tp.tiled(base, a.tile)
     st = base.state.copy()

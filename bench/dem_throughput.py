@@ -70,6 +70,17 @@ def dense_packing(n: int, seed: int = 2024) -> dem.Simulation:
     return sim
 
 
+def cached_packing(path: str | None, n: int = 4096) -> dem.Simulation:
+    """The packing checkpoint at ``path`` if it exists, else :func:`dense_packing` of ``n``
+    grains (saved to ``path`` when one is given)."""
+    if path and os.path.exists(path):
+        return dem.load_checkpoint(path)
+    sim = dense_packing(n)
+    if path:
+        dem.save_checkpoint(path, sim)
+    return sim
+
+
 def tiled(sim: dem.Simulation, k: int) -> dem.Simulation:
     """The packing repeated k x k times (a periodic packing of k^2 N grains with the same
     local structure; grains numbered tile by tile)."""
@@ -124,12 +135,7 @@ def main(argv=None):
     print(f"load_average: {os.getloadavg()[0]:.2f}")
     print(f"threads: {numba.get_num_threads()}")
     t0 = time.perf_counter()
-    if args.packing and os.path.exists(args.packing):
-        sim = dem.load_checkpoint(args.packing)
-    else:
-        sim = dense_packing(args.n)
-        if args.packing:
-            dem.save_checkpoint(args.packing, sim)
+    sim = cached_packing(args.packing, args.n)
     m = dem.measure(sim.state, frictional=False)
     print(f"packing_n: {sim.state.n}")
     print(f"packing_phi: {m['phi']:.4f}")
