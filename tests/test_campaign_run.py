@@ -189,6 +189,45 @@ def test_time_left_charges_each_size_its_own_cost():
     assert estimate(samples.iloc[:0], counts).text(2) == "14 pending, no timed sample yet: no estimate"
 
 
+def test_a_sample_costs_the_smaller_of_its_wall_and_cpu_time():
+    """A single-threaded sample on a loaded machine: wall 3x its CPU time, charged the CPU
+    time; one on several threads: CPU 2x the wall time, charged the wall time; none recorded
+    (a sample stored before the CPU time was): its wall time."""
+    from sizeeffect.campaign.eta import estimate, sample_cost
+
+    samples = pd.DataFrame({"params_hash": "g", "size": [10, 10, 10],
+                            "wall_s": [30.0, 10.0, 14.0], "cpu_s": [10.0, 20.0, np.nan]})
+    assert list(sample_cost(samples)) == [10.0, 10.0, 14.0]
+    assert list(sample_cost(samples.drop(columns="cpu_s"))) == [30.0, 10.0, 14.0]
+    counts = pd.DataFrame({"group": ["g"], "size": [10], "pending": [3]})
+    assert estimate(samples, counts).sample_seconds == pytest.approx(3 * 34.0 / 3, rel=1e-12)
+    assert "CPU times (wall times for the 1 of 3 stored without one)" in estimate(samples, counts).text(1)
+    assert "samples' CPU times;" in estimate(samples.iloc[:2], counts).text(1)
+    assert "samples' wall times;" in estimate(samples.drop(columns="cpu_s"), counts).text(1)
+
+
+def test_store_records_each_sample_cpu_time_and_reads_stores_without_it(tmp_path):
+    run(config(sizes=[4, 8], samples=3), tmp_path / "st")
+    store = Store.open(tmp_path / "st")
+    costs = store.costs()
+    store.close()
+    assert len(costs) == 6 and costs.cpu_s.notna().all() and (costs.cpu_s >= 0).all()
+    assert (costs.wall_s > 0).all()
+    conn = sqlite3.connect(tmp_path / "st" / "catalog.sqlite")
+    conn.execute("DROP TABLE sample_cpu")  # a store written before the table existed
+    conn.commit()
+    conn.close()
+    store = Store.open(tmp_path / "st")
+    old = store.costs()
+    store.close()
+    assert old.cpu_s.isna().all() and list(old.wall_s) == list(costs.wall_s)
+    assert run(config(sizes=[4, 8], samples=4), tmp_path / "st").done == 2  # table made again
+    store = Store.open(tmp_path / "st")
+    again = store.costs()
+    store.close()
+    assert int(again.cpu_s.notna().sum()) == 2 and again[again["index"] == 3].cpu_s.notna().all()
+
+
 def test_status_prints_the_time_left_of_a_stopped_store(tmp_path):
     import subprocess
     import sys

@@ -128,7 +128,7 @@ def status(store_dir, n_errors):
             state = f"last run stopped abruptly (started {last['started']}); run again to resume"
         click.echo(state)
     if int(counts.pending.sum()):
-        click.echo("time left: " + estimate(store.samples(), counts).text(workers))
+        click.echo("time left: " + estimate(store.costs(), counts).text(workers))
     for grp, info in groups.items():
         click.echo(f"group {grp}: {_params_text(info['params'])}")
         sub = counts[counts.group == grp]

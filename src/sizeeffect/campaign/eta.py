@@ -2,14 +2,20 @@
 
 A sample's cost grows steeply with its size (a DEM sample at L = 113 costs ~8x one at
 L = 40), so the rate of samples per minute of a run says little about the time left.  Here each
-pending sample is charged the mean wall time of the done samples of its group and size; a size
+pending sample is charged the mean cost of the done samples of its group and size; a size
 with none done yet is charged by :class:`CostModel`: beyond the largest timed size by the
 growth of a start-up cost plus a power law, ``a + b L^p``, fitted to the per-size means (a
 plain power law over all sizes would be flattened by the start-up cost of the small ones), or
 with fewer than four timed sizes the power law through the two largest; ``p = 2``, cost in
 proportion to the number of sites, when a group has one timed size.  A group with no timed sample borrows the pooled
-timings of the store's other groups.  Wall times are those the workers measured, so they carry
-the load of the machine at the time.
+timings of the store's other groups.
+
+A sample's cost is the smaller of its wall time and its worker's CPU time (:func:`sample_cost`).
+Wall times carry the load of the machine at the time: a DEM sample at L = 113 took 62 min on
+the shared 2-core box under load and 18 min with the cores to itself.  A single-threaded
+worker's CPU time does not (it is what the sample takes on an idle core), and for a sample
+that ran on several threads the wall time is the smaller.  Samples stored before the CPU time
+was recorded (17 Dec 2026) have their wall time only.
 """
 
 from __future__ import annotations
@@ -118,6 +124,7 @@ class Estimate:
     longest: float
     exponents: tuple[float, ...]
     timed: bool
+    basis: str = "wall times"  # what the done samples' costs were read from
 
     def wall_seconds(self, workers: int) -> float:
         """Time left with ``workers`` samples running at once: the work shared evenly, but
@@ -135,19 +142,30 @@ class Estimate:
         if workers:
             line += f", about {_duration(self.wall_seconds(workers))} on {workers} workers"
         p = ", ".join(f"{e:.2g}" for e in self.exponents) or f"{DEFAULT_EXPONENT:g} (assumed)"
-        return (f"{line} (from the done samples' wall times; larger sizes not yet timed "
+        return (f"{line} (from the done samples' {self.basis}; larger sizes not yet timed "
                 f"charged as start-up + L^p, p = {p})")
+
+
+def sample_cost(samples: pd.DataFrame) -> pd.Series:
+    """Seconds each done sample cost: min(wall_s, cpu_s), or wall_s where no CPU time was
+    recorded (``cpu_s`` NaN or absent)."""
+    wall = samples["wall_s"].astype(float)
+    if "cpu_s" not in samples:
+        return wall
+    cpu = samples["cpu_s"].astype(float)
+    return wall.where(~(cpu > 0) | (wall <= cpu), cpu)
 
 
 def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
     """The cost of the pending samples of ``counts`` (:meth:`Store.counts`) from the done
-    ``samples`` (:meth:`Store.samples`: params_hash, size, wall_s)."""
+    ``samples`` (:meth:`Store.costs`: params_hash, size, wall_s and optionally cpu_s)."""
     models = {}
+    cost = sample_cost(samples) if len(samples) else pd.Series(dtype=float)
     for grp, g in samples.groupby("params_hash"):
-        model = CostModel.from_samples(g["size"], g["wall_s"])
+        model = CostModel.from_samples(g["size"], cost.loc[g.index])
         if model is not None:
             models[grp] = model
-    pooled = CostModel.from_samples(samples["size"], samples["wall_s"]) if len(samples) else None
+    pooled = CostModel.from_samples(samples["size"], cost) if len(samples) else None
     total = longest = 0.0
     pending = 0
     used = {}
@@ -163,7 +181,19 @@ def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
         total += row.pending * cost
         longest = max(longest, cost)
     exponents = tuple(sorted({round(m.exponent, 2) for m in used.values() if m.fitted}))
-    return Estimate(pending, total, longest, exponents, bool(used) or pending == 0)
+    return Estimate(pending, total, longest, exponents, bool(used) or pending == 0,
+                    _basis(samples))
+
+
+def _basis(samples: pd.DataFrame) -> str:
+    """'CPU times', 'wall times', or both with the count read from wall times."""
+    n = len(samples)
+    n_cpu = int((samples["cpu_s"].astype(float) > 0).sum()) if "cpu_s" in samples else 0
+    if n_cpu == 0:
+        return "wall times"
+    if n_cpu == n:
+        return "CPU times"
+    return f"CPU times (wall times for the {n - n_cpu} of {n} stored without one)"
 
 
 def workers_of(executor: str | None) -> int | None:

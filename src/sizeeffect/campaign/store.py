@@ -50,6 +50,9 @@ CREATE TABLE IF NOT EXISTS samples(
     error TEXT, version TEXT NOT NULL, curves_file TEXT, fields_file TEXT,
     finished TEXT NOT NULL,
     PRIMARY KEY (params_hash, size, idx));
+CREATE TABLE IF NOT EXISTS sample_cpu(
+    params_hash TEXT NOT NULL, size INTEGER NOT NULL, idx INTEGER NOT NULL, cpu_s REAL NOT NULL,
+    PRIMARY KEY (params_hash, size, idx));
 CREATE TABLE IF NOT EXISTS runs(
     id INTEGER PRIMARY KEY, pid INTEGER, host TEXT, executor TEXT, started TEXT,
     finished TEXT, outcome TEXT, version TEXT, planned INTEGER);
@@ -381,6 +384,21 @@ class Store:
         extra = extra.drop(columns=[c for c in extra.columns if c in df.columns or c == "strength"])
         return pd.concat([df, extra], axis=1)
 
+    def costs(self) -> pd.DataFrame:
+        """What the done samples cost: params_hash, size, index, wall_s and cpu_s (CPU seconds
+        of the worker; NaN for samples recorded before 17 Dec 2026 or computed in a batch)."""
+        query = "SELECT params_hash, size, idx AS 'index', wall_s FROM samples WHERE status='done'"
+        df = pd.read_sql_query(query, self.conn)
+        has_cpu = self.conn.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND "
+                                    "name='sample_cpu'").fetchone()
+        if has_cpu:  # a store made before the table (or only read since) has none
+            cpu = pd.read_sql_query("SELECT params_hash, size, idx AS 'index', cpu_s "
+                                    "FROM sample_cpu", self.conn)
+            df = df.merge(cpu, on=["params_hash", "size", "index"], how="left")
+        else:
+            df["cpu_s"] = np.nan
+        return df
+
     def curves(self, group: str, size: int, index: int) -> pd.DataFrame | None:
         row = self.conn.execute("SELECT curves_file FROM samples WHERE params_hash=? AND size=? "
                                 "AND idx=? AND status='done'", (group, size, index)).fetchone()
@@ -446,6 +464,9 @@ class Store:
                  outcome.worker, outcome.error or None, outcome.version or __version__,
                  curves_file, fields_file,
                  _now()))
+            if outcome.ok and outcome.cpu_s is not None:
+                self.conn.execute("INSERT OR REPLACE INTO sample_cpu VALUES (?,?,?,?)",
+                                  (task.group, task.size, task.index, float(outcome.cpu_s)))
 
     def start_run(self, executor: str, planned: int) -> int:
         """Record a run that sets out to compute ``planned`` samples; its id."""

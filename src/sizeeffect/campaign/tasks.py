@@ -54,6 +54,7 @@ class Outcome:
     curves: object = None  # pandas.DataFrame
     fields: dict | None = None
     wall_s: float = 0.0
+    cpu_s: float | None = None  # CPU seconds of the worker process (None: not measured)
     worker: str = ""
     error: str = ""
     input_error: bool = False
@@ -61,7 +62,8 @@ class Outcome:
     version: str = ""  # sizeeffect version of the worker that computed it
 
 
-def _result_outcome(model: str, result, wall_s: float, worker: str) -> Outcome:
+def _result_outcome(model: str, result, wall_s: float, worker: str,
+                    cpu_s: float | None = None) -> Outcome:
     """The Outcome of a model's SampleResult (RuntimeError if it has no strength)."""
     from .. import __version__
     scalars = {k: _plain(v) for k, v in result.scalars.items()}
@@ -69,7 +71,7 @@ def _result_outcome(model: str, result, wall_s: float, worker: str) -> Outcome:
         raise RuntimeError(f"model {model!r} returned no 'strength' scalar")
     return Outcome(ok=True, scalars=scalars, curves=result.curves,
                    fields={k: np.asarray(v) for k, v in result.fields.items()},
-                   wall_s=wall_s, worker=worker, version=__version__)
+                   wall_s=wall_s, cpu_s=cpu_s, worker=worker, version=__version__)
 
 
 def _worker() -> str:
@@ -77,17 +79,20 @@ def _worker() -> str:
 
 
 def run_task(task: Task) -> Outcome:
-    """Simulate one sample; never raises (errors come back in the Outcome)."""
+    """Simulate one sample; never raises (errors come back in the Outcome).  Its cost is
+    measured twice: wall seconds, and CPU seconds of the worker process (all its threads),
+    which on a loaded machine stay near what the sample takes on an idle core."""
     from .. import __version__
     from .models import load_model  # imported here: cheap in workers that already have it
 
     worker = _worker()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         model = load_model(task.model)
         result = model.simulate(task.size, sample_seed(task.campaign_seed, task.size, task.index),
                                 **task.params)
-        return _result_outcome(task.model, result, time.perf_counter() - t0, worker)
+        return _result_outcome(task.model, result, time.perf_counter() - t0, worker,
+                               time.process_time() - c0)
     except InputError as exc:
         return Outcome(ok=False, error=str(exc), input_error=True,
                        wall_s=time.perf_counter() - t0, worker=worker)
