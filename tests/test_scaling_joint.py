@@ -44,6 +44,12 @@ def test_shared_nu_and_disorder_exponents_recover_the_truth():
     for name in ("L_A", "L_B"):
         value, (lo, hi) = r.exponents[name]
         assert lo < NU < hi and abs(value - NU) < 0.1
+    # sigma_inf = 1 and B = L_B^(1/nu) = 0.5^(1/nu) disorder: B/sigma_inf ~ disorder^1 (each B
+    # is known to ~2.5 % here, so the slope to ~0.02; its 20-replicate interval is ~0.04 wide)
+    value, (lo, hi) = r.exponents["B/sigma_inf"]
+    assert abs(value - 1.0) < 0.05 and lo < value < hi and hi - lo < 0.1
+    for k, p in r.groups.items():
+        assert p["B/sigma_inf"] == pytest.approx(p["B"] / p["sigma_inf"], rel=1e-12)
     for k, p in r.groups.items():
         assert p["sigma_inf"] == pytest.approx(1.0, abs=0.01)
         assert p["L_A"] == pytest.approx(2.0 * float(k) ** NU, rel=0.25)

@@ -56,10 +56,12 @@ def _shared_nu(groups, group_col, bootstrap, seed, json_path):
         r = fit_shared_nu(groups, disorder, bootstrap, seed)
     lines = [f"shared nu_FS = {r.nu:.4g}  95% [{r.nu_ci95[0]:.4g}, {r.nu_ci95[1]:.4g}]"
              f"  (lnL {r.loglik:.2f}, {r.n_params} parameters)",
-             f"{group_col:>12} {'sigma_inf':>10} {'A':>10} {'B':>10} {'L_A':>10} {'L_B':>10}"]
+             f"{group_col:>12} {'sigma_inf':>10} {'A':>10} {'B':>10} {'L_A':>10} {'L_B':>10}"
+             f" {'B/sigma_inf':>11}"]
     for g, p in r.groups.items():
         lines.append(f"{g:>12} " + " ".join(f"{p[k]:10.4g}" for k in
-                                             ("sigma_inf", "A", "B", "L_A", "L_B")))
+                                             ("sigma_inf", "A", "B", "L_A", "L_B"))
+                     + f" {p['B/sigma_inf']:11.4g}")
     for k, (v, (lo, hi)) in r.exponents.items():
         lines.append(f"exponent of {k} against {group_col}: {v:.4g}  95% [{lo:.4g}, {hi:.4g}]")
     if json_path is not None:
@@ -93,8 +95,8 @@ def _shared_nu(groups, group_col, bootstrap, seed, json_path):
               help="With --predict: add the model average of the laws (Akaike weights).")
 @click.option("--shared-nu", is_flag=True,
               help="With --group-col: one depinning fit of every group with a shared nu_FS; "
-                   "numeric group values (disorders) also give the exponents of L_A and L_B "
-                   "against them (--bootstrap replicates for their intervals).")
+                   "numeric group values (disorders) also give the exponents of L_A, L_B and "
+                   "B/sigma_inf against them (--bootstrap replicates for their intervals).")
 def fit(data, extra, law, size_col, strength_col, group_col, dim, method, bootstrap, seed,
         table_fmt, json_out, plot_out, predict_at, average, shared_nu):
     """Fit size-effect laws to strength-versus-size DATA (CSV or Parquet).

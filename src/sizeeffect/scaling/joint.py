@@ -3,10 +3,12 @@
 Each group g keeps its own sigma_inf, A, B (mean sigma_inf + A L^(-1/nu), scatter B L^(-1/nu),
 Gaussian at each L, as :class:`~.laws.Depinning`); nu is common.  The fit maximises the summed
 log-likelihood; the 95 % interval of nu is the profile-likelihood one (2 Delta lnL = 3.84).
-Given a numeric value per group (``disorder``: delta tau_c / tau_c), the exponents of L_A and
-L_B against it are the slopes of ln L_{A,B} on ln disorder, with 95 % intervals from stratified
-bootstrap replicates of every group (or, without replicates, from the regression's t interval),
-to set beside nu (the SI: L_{A,B} ~ lambda (delta tau_c / tau_c)^nu_FS).
+Given a numeric value per group (``disorder``: delta tau_c / tau_c), the exponents of L_A, L_B
+and B/sigma_inf against it are the slopes of their logarithms on ln disorder, with 95 % intervals
+from stratified bootstrap replicates of every group (or, without replicates, from the
+regression's t interval), to set beside the SI's predictions: L_{A,B} ~ lambda (delta tau_c /
+tau_c)^nu_FS (exponent nu) and delta sigma_f / sigma_inf = C (delta tau_c / tau_c)
+(L / lambda)^(-1/nu), i.e. B / sigma_inf ~ delta tau_c / tau_c at a fixed lambda (exponent 1).
 """
 
 from __future__ import annotations
@@ -24,13 +26,22 @@ from .laws import Depinning
 _LAW = Depinning()
 _NU_BOUNDS = _LAW.bounds[3]
 _CHI2_95 = float(stats.chi2.ppf(0.95, 1))
+#: the per-group quantities whose exponent against the disorder is measured (SI: nu, nu, 1)
+EXPONENTS = ("L_A", "L_B", "B/sigma_inf")
+
+
+def _scales(triple, nu) -> dict:
+    """L_A, L_B and B/sigma_inf of one group's (sigma_inf, A, B) at ``nu``."""
+    s, _, b = triple
+    d = _LAW.derived(np.array([*triple, nu]))
+    return {"L_A": d["L_A"], "L_B": d["L_B"], "B/sigma_inf": b / s if s > 0 else float("nan")}
 
 
 @dataclass(frozen=True)
 class SharedNuFit:
     """nu (shared), its profile 95 % interval, per-group parameters (sigma_inf, A, B, L_A, L_B),
     the summed log-likelihood with its parameter count, and, with disorders, the exponents
-    ``exponents[name] = (slope, (lo, hi))`` for name in L_A, L_B."""
+    ``exponents[name] = (slope, (lo, hi))`` for name in :data:`EXPONENTS`."""
 
     nu: float
     nu_ci95: tuple[float, float]
@@ -124,7 +135,8 @@ def fit_shared_nu(groups: Mapping[str, SizeData], disorder: Mapping[str, float] 
     out = {}
     for k, (s, a, b) in zip(labels, triples):
         d = _LAW.derived(np.array([s, a, b, nu]))
-        out[k] = {"sigma_inf": float(s), "A": float(a), "B": float(b), **d}
+        out[k] = {"sigma_inf": float(s), "A": float(a), "B": float(b), **d,
+                  "B/sigma_inf": _scales((s, a, b), nu)["B/sigma_inf"]}
     exponents, dis = {}, {}
     if disorder is not None:
         dis = {k: float(disorder[k]) for k in labels}
@@ -135,9 +147,9 @@ def fit_shared_nu(groups: Mapping[str, SizeData], disorder: Mapping[str, float] 
             for _ in range(bootstrap):
                 rd = [d.resample(rng) for d in data]
                 n_r, t_r, _, _ = _profile(rd)
-                reps.append({n: _slope(x, [_LAW.derived(np.array([*t, n_r]))[n] for t in t_r])[0]
-                             for n in ("L_A", "L_B")})
-        for name in ("L_A", "L_B"):
+                scales = [_scales(t, n_r) for t in t_r]
+                reps.append({n: _slope(x, [sc[n] for sc in scales])[0] for n in EXPONENTS})
+        for name in EXPONENTS:
             slope, se = _slope(x, [out[k][name] for k in labels])
             if reps:
                 v = np.array([r[name] for r in reps])
