@@ -31,6 +31,10 @@ a range with fewer than 4 sizes is named, not fitted), and the issue's goal (nu_
 with fewer than 2 samples done (a campaign still running) is left out of the DEM fits and named.  The DEM section's title says whether the store holds every planned sample.
 Damage extra: the effective damage at the peak load and the events per site, per group and
 size, and the skewness of the strength (the failure-route table).
+Disorder sweeps (issue 19, ``--only disorder``): the stores ``results/disorder_<model>_<law>.store``
+of each model fitted together with one nu_FS shared across their disorders
+(``sizeeffect.scaling.fit_shared_nu``, complete indices), the exponents of L_A, L_B and
+B/sigma_inf against the disorder (``repro_disorder_fit.json``, ``repro_disorder_scaling.png``).
 ``--only`` regenerates the named stores' sections of ``docs/data/repro_tables.md`` and keeps the
 others as they were.
 Lattice extras: ``repro_lattice_lengths.png`` (L_A and L_B against the disorder, with the SI's
@@ -66,7 +70,10 @@ RESULTS = ROOT / "results"
 DATA = ROOT / "docs" / "data"
 FIG = ROOT / "docs" / "figures"
 S1_PATH = Path("/work/shared/reference/table_s1.csv")
-STORES = ("dem", "damage_uncapped", "damage", "plasticity")
+STORES = ("dem", "damage_uncapped", "damage", "plasticity", "disorder")
+#: the models of the disorder sweeps (issue 19): results/disorder_<model>_<law>.store
+DISORDER_MODELS = ("plasticity", "damage", "coulomb")
+DISORDER_LAWS = ("uniform", "weibull")
 LATTICE = ("damage_uncapped", "plasticity")  # the stores of the length-scale table
 PARAMS = ("nu", "A", "B", "L_A", "L_B", "sigma_inf")
 S1_COLUMNS = {"nu": "nu_FS", "A": "A", "B": "B", "L_A": "L_A", "L_B": "L_B",
@@ -172,6 +179,85 @@ def capped_rows(path: Path) -> list[list]:
                      f"{min(n)}-{max(n)}" if n else "", *cells, g.get("preferred") or "—",
                      f"{dw:.1f}"])
     return rows
+
+
+def disorder_fits(bootstrap: int) -> dict:
+    """Per model, the shared-nu fit of every disorder of its sweeps (complete indices of each
+    store; uniform and Weibull thresholds together): {model: (SharedNuFit, {label: (law,
+    disorder, sizes, samples per size)})}.  Writes docs/data/repro_disorder_fit.json."""
+    from sizeeffect.scaling import SizeData, fit_shared_nu
+
+    fits = {}
+    for model in DISORDER_MODELS:
+        groups, disorder, info = {}, {}, {}
+        for law in DISORDER_LAWS:
+            store = RESULTS / f"disorder_{model}_{law}.store"
+            if not store.exists():
+                continue
+            with Store.open(store) as st:
+                plan = st.plan()
+            frame = complete_indices(export_frame(store), plan)
+            for d, g in frame.groupby("disorder"):
+                label = f"{law} {d:g}"
+                groups[label] = SizeData.from_frame(g[["size", "strength"]].reset_index(drop=True))
+                disorder[label] = float(d)
+                n = g.groupby("size").size()
+                info[label] = (law, float(d), sorted(n.index), int(n.min()))
+        if len(groups) < 2:
+            continue
+        fits[model] = (fit_shared_nu(groups, disorder, bootstrap, seed=0), info)
+    doc = {m: {**r.as_dict(), "groups_info": {k: {"law": v[0], "disorder": v[1],
+                                                  "sizes": v[2], "samples_per_size": v[3]}
+                                              for k, v in info.items()}}
+           for m, (r, info) in fits.items()}
+    (DATA / "repro_disorder_fit.json").write_text(json.dumps(doc, indent=1, default=float))
+    return fits
+
+
+def disorder_rows(fits: dict) -> tuple[list[list], list[list]]:
+    """The summary (one row per model: nu_FS and the three exponents with intervals, beside
+    the SI's predictions) and the per-disorder parameters."""
+    def ci(v, lo_hi):
+        return f"{v:.3g} [{lo_hi[0]:.3g}, {lo_hi[1]:.3g}]"
+
+    summary, groups = [], []
+    for model, (r, info) in fits.items():
+        sizes = sorted({L for v in info.values() for L in v[2]})
+        ns = [v[3] for v in info.values()]
+        e = r.exponents
+        summary.append([model, len(info), f"{min(sizes)}-{max(sizes)}", f"{min(ns)}-{max(ns)}",
+                        ci(r.nu, r.nu_ci95), ci(*e["L_A"]), ci(*e["L_B"]),
+                        ci(*e["B/sigma_inf"])])
+        for label, (law, d, sz, n) in info.items():
+            p = r.groups[label]
+            groups.append([model, law, f"{d:g}", f"{min(sz)}-{max(sz)}", n]
+                          + [f"{p[k]:.4g}" for k in ("sigma_inf", "A", "B", "L_A", "L_B",
+                                                     "B/sigma_inf")])
+    return summary, groups
+
+
+def disorder_figure(fits: dict) -> None:
+    """docs/figures/repro_disorder_scaling.png: L_A, L_B and B/sigma_inf against the disorder,
+    one panel per model, with the SI's slopes (nu_FS for the lengths, 1 for B/sigma_inf) drawn
+    through the geometric mean of the points."""
+    fig, axes = plt.subplots(1, len(fits), figsize=(4.6 * len(fits), 4.0), squeeze=False)
+    for ax, (model, (r, info)) in zip(axes[0], fits.items()):
+        labels = sorted(info, key=lambda k: info[k][1])
+        d = np.array([info[k][1] for k in labels])
+        for name, marker, slope in (("L_A", "o", r.nu), ("L_B", "s", r.nu),
+                                    ("B/sigma_inf", "^", 1.0)):
+            y = np.array([r.groups[k][name] for k in labels], float)
+            ok = np.isfinite(y) & (y > 0)
+            if not ok.any():
+                continue
+            pts = ax.loglog(d[ok], y[ok], marker, label=f"{name}: slope {r.exponents[name][0]:.2f}")
+            x0, y0 = np.exp(np.log(d[ok]).mean()), np.exp(np.log(y[ok]).mean())
+            ax.loglog(d, y0 * (d / x0) ** slope, "--", color=pts[0].get_color(), lw=1)
+        ax.set_title(f"{model}: shared nu_FS = {r.nu:.2f} (dashed: SI slopes nu, 1)", fontsize=9)
+        ax.set_xlabel("disorder (relative scatter of the thresholds)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, FIG / "repro_disorder_scaling.png")
 
 
 def merge_sections(old: str, new: str) -> str:
@@ -595,6 +681,21 @@ def main(argv=None):
               "preferred", "ΔAIC weibull − depinning"]
     lattice = {}
     for name in a.only:
+        if name == "disorder":  # issue 19: the disorder sweeps, several stores per model
+            fits = disorder_fits(a.bootstrap)
+            if not fits:
+                continue
+            summary, groups = disorder_rows(fits)
+            out.append("## disorder: the sweeps of results/disorder_<model>_<law>.store, one "
+                       "nu_FS shared across the disorders of each model\n")
+            out.append(md_table(["model", "disorders", "L", "samples/size", "nu_FS (shared)",
+                                 "exponent of L_A (SI: nu_FS)", "exponent of L_B (SI: nu_FS)",
+                                 "exponent of B/sigma_inf (SI: 1)"], summary) + "\n")
+            out.append(md_table(["model", "thresholds", "disorder", "L", "samples/size",
+                                 "sigma_inf", "A", "B", "L_A", "L_B", "B/sigma_inf"],
+                                groups) + "\n")
+            disorder_figure(fits)
+            continue
         store = store_path(name)
         if not store.exists():
             continue
