@@ -17,6 +17,25 @@ def lattice():
     """FFT-based lattice models: compressive damage, amorphous plasticity and Coulomb plasticity."""
 
 
+def sample_inputs(command):
+    """``--size`` and ``--seed`` of a lattice sample command, the same for every model; a
+    negative seed ends in one error line naming ``--seed`` before the command runs."""
+    import functools
+
+    from ..errors import InputError
+
+    @functools.wraps(command)
+    def run(*args, seed, **kwargs):
+        if seed < 0:
+            raise InputError(f"option '--seed': expected a non-negative integer, got {seed}")
+        return command(*args, seed=seed, **kwargs)
+
+    run = click.option("--seed", default=0, show_default=True, type=int,
+                       help="Random seed (non-negative integer).")(run)
+    return click.option("--size", required=True, type=int,
+                        help="Lattice side L (cells), >= 4.")(run)
+
+
 def sample_outputs(*, scalars: str, field: str, table_flag: str, table: str, plot: str):
     """The output options of a lattice sample command: ``--json`` (the scalars), ``--fields``
     (.npz), a CSV table under ``table_flag`` (``--avalanches`` or ``--events``) and ``--plot``

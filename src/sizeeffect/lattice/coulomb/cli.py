@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import click
 
-from ...errors import InputError
-from ..cli import sample_outputs
+from ..cli import sample_inputs, sample_outputs
 from ..plasticity.params import DISTRIBUTIONS, INCREMENT_LAWS
 from .params import CONTROLS, DEFAULTS as _D
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.option("--size", required=True, type=int, help="Lattice side L (cells), >= 4.")
-@click.option("--seed", default=0, show_default=True, type=int, help="Random seed (>= 0).")
+@sample_inputs
 @click.option("--disorder", default=_D["disorder"], show_default=True, type=float,
               help="Cohesion scatter delta tau_C / tau_C (0: homogeneous).")
 @click.option("--distribution", default=_D["distribution"], show_default=True,
@@ -54,8 +52,6 @@ def coulomb(size, seed, write, **params):
     """
     from . import model
 
-    if seed < 0:
-        raise InputError(f"option '--seed': expected a non-negative integer, got {seed}")
     model.validate(size, **params)
     res = model.simulate(size, seed, **params)
     from .plot import plot_run

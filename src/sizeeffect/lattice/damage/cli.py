@@ -5,14 +5,12 @@ from __future__ import annotations
 
 import click
 
-from ...errors import InputError
-from ..cli import sample_outputs
+from ..cli import sample_inputs, sample_outputs
 from .params import CHOICES, DEFAULTS as _D
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.option("--size", required=True, type=int, help="Lattice side L (cells), >= 4.")
-@click.option("--seed", default=0, show_default=True, type=int, help="Random seed (>= 0).")
+@sample_inputs
 @click.option("--disorder", default=_D["disorder"], show_default=True, type=float,
               help="Cohesion scatter delta tau_c / tau_c (coefficient of variation; 0: homogeneous).")
 @click.option("--distribution", default=_D["distribution"], show_default=True,
@@ -72,8 +70,6 @@ def damage(size, seed, write, **params):
     from .model import DamageModel
     from .params import validate
 
-    if seed < 0:
-        raise InputError(f"option '--seed': expected a non-negative integer, got {seed}")
     params = {k: v for k, v in params.items() if v is not None or k not in ("failure_size", "max_events")}
     checked = validate(size, **params)
     res = DamageModel(size, seed, checked).run()

@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-
 import click
 
-from ...errors import InputError
-from ..cli import sample_outputs
+from ..cli import sample_inputs, sample_outputs
 from . import model
 
 _D = model.DEFAULTS
 
 
 @click.command(context_settings={"help_option_names": ["-h", "--help"]})
-@click.option("--size", required=True, type=int, help="Lattice side L (cells), >= 4.")
-@click.option("--seed", required=True, type=int, help="Random seed (non-negative integer).")
+@sample_inputs
 @click.option("--disorder", default=_D["disorder"], show_default=True, type=float,
               help="Relative threshold scatter delta tau_c / <tau_c> (0: homogeneous).")
 @click.option("--distribution", default=_D["distribution"], show_default=True,
@@ -49,8 +46,6 @@ def plasticity(size, seed, write, **params):
     is not given.
     """
     model.validate(size, **params)
-    if seed < 0:
-        raise InputError(f"option '--seed': expected a non-negative integer, got {seed}")
     res = model.simulate(size, seed, **params)
     from .plot import plot_run
 
