@@ -184,10 +184,11 @@ def capped_rows(path: Path) -> list[list]:
 def disorder_fits(bootstrap: int) -> dict:
     """Per model, the shared-nu fit of every disorder of its sweeps (complete indices of each
     store; uniform and Weibull thresholds together): {model: (SharedNuFit, {label: (law,
-    disorder, sizes, samples per size)})}.  Writes docs/data/repro_disorder_fit.json."""
+    disorder, sizes, samples per size)})}; and each store's groups fitted on their own with
+    every law ({"<model> <law>": campaign fits}).  Writes docs/data/repro_disorder_fit.json."""
     from sizeeffect.scaling import SizeData, fit_shared_nu
 
-    fits = {}
+    fits, own = {}, {}
     for model in DISORDER_MODELS:
         groups, disorder, info = {}, {}, {}
         for law in DISORDER_LAWS:
@@ -195,8 +196,11 @@ def disorder_fits(bootstrap: int) -> dict:
             if not store.exists():
                 continue
             with Store.open(store) as st:
-                plan = st.plan()
+                plan, store_groups = st.plan(), st.groups()
             frame = complete_indices(export_frame(store), plan)
+            if frame["size"].nunique() >= 4:  # each on its own (depinning: 4 sizes or more)
+                own[f"{model} {law}"] = fit_frame(frame, store_groups, str(store), laws="all",
+                                                  method="mle", bootstrap=bootstrap, seed=0)
             for d, g in frame.groupby("disorder"):
                 label = f"{law} {d:g}"
                 groups[label] = SizeData.from_frame(g[["size", "strength"]].reset_index(drop=True))
@@ -210,8 +214,9 @@ def disorder_fits(bootstrap: int) -> dict:
                                                   "sizes": v[2], "samples_per_size": v[3]}
                                               for k, v in info.items()}}
            for m, (r, info) in fits.items()}
+    doc["each_group"] = {k: fits_json(f, include_bootstrap=False) for k, f in own.items()}
     (DATA / "repro_disorder_fit.json").write_text(json.dumps(doc, indent=1, default=float))
-    return fits
+    return fits, own
 
 
 def disorder_rows(fits: dict) -> tuple[list[list], list[list]]:
@@ -682,7 +687,7 @@ def main(argv=None):
     lattice = {}
     for name in a.only:
         if name == "disorder":  # issue 19: the disorder sweeps, several stores per model
-            fits = disorder_fits(a.bootstrap)
+            fits, own = disorder_fits(a.bootstrap)
             if not fits:
                 continue
             summary, groups = disorder_rows(fits)
@@ -694,6 +699,12 @@ def main(argv=None):
             out.append(md_table(["model", "thresholds", "disorder", "L", "samples/size",
                                  "sigma_inf", "A", "B", "L_A", "L_B", "B/sigma_inf"],
                                 groups) + "\n")
+            for name, f in own.items():
+                out.append(f"### disorder: {name}, each disorder on its own (free nu_FS, every "
+                           f"law)\n")
+                out.append(md_table(header, fit_rows(f, None)) + "\n")
+                out.append(md_table(["group", "preferred", "ΔAIC of the others"],
+                                    comparison_rows(f)) + "\n")
             disorder_figure(fits)
             continue
         store = store_path(name)
