@@ -19,7 +19,7 @@ slope of log xi against log eps where xi is independent of L gives nu, compared 
 fitted (``sizeeffect.fit``, depinning law) to the same runs' strengths sigma_c(L):
 
     NUMBA_NUM_THREADS=1 nice -n 15 .venv/bin/python validation/coulomb_threshold.py extent \
-        --sizes 16 32 64 128 256 --seeds 48 48 32 16 8
+        --sizes 16 32 64 128 256 512 --seeds 48 48 32 16 16 8
 """
 
 from __future__ import annotations
@@ -168,8 +168,8 @@ def extent(argv):
     import sizeeffect
 
     ap = argparse.ArgumentParser(description="correlation length from avalanche extents")
-    ap.add_argument("--sizes", type=int, nargs="+", default=[16, 32, 64, 128, 256])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[48, 48, 32, 16, 8])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[16, 32, 64, 128, 256, 512])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[48, 48, 32, 16, 16, 8])
     ap.add_argument("--bootstrap", type=int, default=200)
     ap.add_argument("--work", default="out/coulomb_extent",
                     help="avalanche tables per size (reused when present; not committed)")
@@ -199,7 +199,7 @@ def extent(argv):
               flush=True)
     tab, curves = _table(per_size)
     boot_xi = {L: [] for L in per_size}
-    boot_nu = {L0: [] for L0 in a.sizes[:3]}
+    boot_nu = {L0: [] for L0 in a.sizes[:max(len(a.sizes) - 2, 1)]}  # >= 3 sizes collapsed
     for _ in range(a.bootstrap):
         rep_tab, rep_curves = _table(_resample(per_size, rng))
         for L in per_size:
@@ -249,7 +249,7 @@ def extent(argv):
     data.to_csv(a.strengths, index=False)
     print()
     rep = None
-    for L0 in a.sizes[:2]:
+    for L0 in a.sizes[:max(len(a.sizes) - 3, 1)]:  # >= 4 sizes fitted
         sub = data[data["size"] >= L0]
         if sub["size"].nunique() >= 4:
             rep = sizeeffect.fit(sub, laws="depinning", bootstrap=a.bootstrap)
