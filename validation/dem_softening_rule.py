@@ -14,12 +14,12 @@ fraction of the test's axial strain (= of its steps, at a constant strain rate) 
 from __future__ import annotations
 
 import argparse
-import json
-import sqlite3
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from sizeeffect.campaign.store import Store
 
 RULES = [(s, d) for s in (0.005, 0.01, 0.015, 0.02) for d in (0.1, 0.2)]
 
@@ -37,19 +37,19 @@ def stop_row(q: np.ndarray, ea: np.ndarray, strain: float, drop: float) -> int:
 
 def replay(store: Path) -> pd.DataFrame:
     """One row per (sample, rule): protocol, L, strength ratio, strain fraction run."""
-    con = sqlite3.connect(store / "catalog.sqlite")
-    protocol = {h: json.loads(p).get("protocol", "?")
-                for h, p in con.execute("select params_hash, params from groups")}
-    rows = []
-    for h, size, idx, curves in con.execute(
-            "select params_hash, size, idx, curves_file from samples "
-            "where status = 'done' and curves_file is not null"):
-        d = pd.read_parquet(store / curves)
-        q, ea = d["q"].to_numpy(), d["axial_strain"].to_numpy()
-        for s, dr in RULES:
-            k = stop_row(q, ea, s, dr)
-            rows.append(dict(protocol=protocol[h], L=size, index=idx, strain=s, drop=dr,
-                             ratio=q[:k + 1].max() / q.max(), run=ea[k] / ea[-1]))
+    with Store.open(store) as st:
+        protocol = {h: g["params"].get("protocol", "?") for h, g in st.groups().items()}
+        rows = []
+        for r in st.samples().itertuples():
+            d = st.curves(r.params_hash, r.size, r.index)
+            if d is None:
+                continue
+            q, ea = d["q"].to_numpy(), d["axial_strain"].to_numpy()
+            for s, dr in RULES:
+                k = stop_row(q, ea, s, dr)
+                rows.append(dict(protocol=protocol[r.params_hash], L=r.size, index=r.index,
+                                 strain=s, drop=dr, ratio=q[:k + 1].max() / q.max(),
+                                 run=ea[k] / ea[-1]))
     return pd.DataFrame(rows)
 
 

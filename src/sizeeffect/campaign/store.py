@@ -465,7 +465,8 @@ class Store:
                  curves_file, fields_file,
                  _now()))
             if outcome.ok and outcome.cpu_s is not None:
-                self.conn.execute("INSERT OR REPLACE INTO sample_cpu VALUES (?,?,?,?)",
+                # as the row above: a sample already done keeps what it recorded
+                self.conn.execute("INSERT OR IGNORE INTO sample_cpu VALUES (?,?,?,?)",
                                   (task.group, task.size, task.index, float(outcome.cpu_s)))
 
     def start_run(self, executor: str, planned: int) -> int:

@@ -31,10 +31,10 @@ EXPONENTS = ("L_A", "L_B", "B/sigma_inf")
 
 
 def _scales(triple, nu) -> dict:
-    """L_A, L_B and B/sigma_inf of one group's (sigma_inf, A, B) at ``nu``."""
+    """The derived lengths (L_A, L_B) and B/sigma_inf of one group's (sigma_inf, A, B) at ``nu``."""
     s, _, b = triple
-    d = _LAW.derived(np.array([*triple, nu]))
-    return {"L_A": d["L_A"], "L_B": d["L_B"], "B/sigma_inf": b / s if s > 0 else float("nan")}
+    return {**_LAW.derived(np.array([*triple, nu])),
+            "B/sigma_inf": b / s if s > 0 else float("nan")}
 
 
 @dataclass(frozen=True)
@@ -134,9 +134,7 @@ def fit_shared_nu(groups: Mapping[str, SizeData], disorder: Mapping[str, float] 
         ci.append(float(optimize.brentq(f, nu, end, xtol=1e-6)) if f(end) < 0 else float(end))
     out = {}
     for k, (s, a, b) in zip(labels, triples):
-        d = _LAW.derived(np.array([s, a, b, nu]))
-        out[k] = {"sigma_inf": float(s), "A": float(a), "B": float(b), **d,
-                  "B/sigma_inf": _scales((s, a, b), nu)["B/sigma_inf"]}
+        out[k] = {"sigma_inf": float(s), "A": float(a), "B": float(b), **_scales((s, a, b), nu)}
     exponents, dis = {}, {}
     if disorder is not None:
         dis = {k: float(disorder[k]) for k in labels}
