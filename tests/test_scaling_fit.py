@@ -180,3 +180,21 @@ def test_bootstrap_intervals_cover_the_truth_about_95_percent():
     assert not low, low
     assert np.mean(list(cov.values())) <= 0.985, cov
     assert all(0.75 < r < 1.3 for r in ratio.values()), ratio
+
+
+def test_wls_is_not_captured_by_a_small_size_whose_specimens_agree():
+    """Two specimens at the largest size that happen to agree (sample s.d. 1e-4 of the
+    mean) must not take the WLS over: its weights come from the law's own scatter, so the
+    estimate stays with the MLE, as on the same data without that size's accident."""
+    p = TABLE_S1["HC"]
+    df = draw("depinning", p, [10, 14, 20, 28, 40, 56], 20, seed=4)
+    # the law's mean at L = 113, two specimens 2e-4 apart (the law's scatter there is ~0.04)
+    mean_113 = p["sigma_inf"] + p["A"] * 113 ** (-1 / p["nu"])
+    extra = pd.DataFrame({"size": [113, 113], "strength": [mean_113 - 1e-4, mean_113 + 1e-4]})
+    data = SizeData.from_frame(pd.concat([df, extra], ignore_index=True))
+    mle = fit_law("depinning", data, method="mle")
+    wls = fit_law("depinning", data, method="wls")
+    for k in ("sigma_inf", "nu", "A"):
+        assert wls.estimates[k] == pytest.approx(mle.estimates[k], abs=2 * mle.stderr[k]), k
+    # and the weights are the law's: the WLS standard error of sigma_inf is of the MLE's order
+    assert 0.3 < wls.stderr["sigma_inf"] / mle.stderr["sigma_inf"] < 3

@@ -5,8 +5,11 @@ standard errors, bound flags and the stratified bootstrap.
   Gaussian laws the per-size sufficient statistics make this exact for
   aggregated rows too).
 - ``wls``: joint weighted least squares of the per-size means and standard
-  deviations, weights from their standard errors s/sqrt(n) and s/sqrt(2(n-1)),
-  with the law's parameters (nu shared by mean and scatter for ``depinning``).
+  deviations, weighted by their standard errors sigma(L)/sqrt(n) and
+  sigma(L)/sqrt(2(n-1)), with the law's parameters (nu shared by mean and scatter
+  for ``depinning``).  sigma(L) is the law's own scatter at the estimate, found by
+  iterated reweighting from the sample s.d.: weights from the sample s.d. alone let a
+  size of 2 or 3 specimens that happen to agree weigh without bound.
 
 Standard errors come from the inverse observed information (MLE) or from the
 Jacobian (WLS); 95 % intervals from the stratified bootstrap when asked for
@@ -41,8 +44,12 @@ def _negloglik(law: Law, data: SizeData):
     return f
 
 
-def _wls_residuals(law: Law, data: SizeData):
-    se_m, se_s = data.mean_stderr, data.std_stderr
+def _wls_residuals(law: Law, data: SizeData, scatter=None):
+    """Residuals of the joint WLS; ``scatter`` (per size) sets the weights, the sample
+    s.d. when None."""
+    sd = data.std if scatter is None else scatter
+    with np.errstate(invalid="ignore", divide="ignore"):
+        se_m, se_s = sd / np.sqrt(data.n), sd / np.sqrt(2.0 * (data.n - 1.0))
 
     def r(x):
         with np.errstate(all="ignore"):
@@ -51,6 +58,39 @@ def _wls_residuals(law: Law, data: SizeData):
         return np.where(np.isfinite(res), res, 1e150)
 
     return r
+
+
+def _law_scatter(law: Law, data: SizeData, x):
+    """The law's s.d. at each size at ``x`` (the sample s.d. where it is not positive)."""
+    with np.errstate(all="ignore"):
+        sd = np.asarray(law.std(data.sizes, x), float)
+    return np.where(np.isfinite(sd) & (sd > 0), sd, data.std)
+
+
+_REWEIGHTS = 30
+
+
+def _wls_solve(law: Law, data: SizeData, x0):
+    """Iteratively reweighted joint WLS from ``x0``: solve with fixed weights, reset
+    them to the law's scatter at the solution, until the estimate stops moving.
+    Returns (x, objective at the final weights, converged)."""
+    lo = [b[0] for b in law.bounds]
+    hi = [b[1] for b in law.bounds]
+    scatter, x, ok = None, x0, True
+    for _ in range(_REWEIGHTS):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = optimize.least_squares(_wls_residuals(law, data, scatter), x, bounds=(lo, hi),
+                                         x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14,
+                                         max_nfev=20000)
+        moved = np.max(np.abs(res.x - x) / np.maximum(np.abs(x), 1e-8))
+        x, ok = res.x, bool(res.success)
+        if scatter is not None and moved < 1e-7:
+            break
+        scatter = _law_scatter(law, data, x)
+    else:
+        ok = False
+    return x, 0.5 * float(res.fun @ res.fun), ok
 
 
 def _clip_to_bounds(law: Law, x):
@@ -82,18 +122,10 @@ def _minimise(law: Law, data: SizeData, starts, method: str, polish: bool = True
                 if r.fun < best_val:
                     best, best_val, converged = r.x, r.fun, bool(r.success)
     else:
-        resid = _wls_residuals(law, data)
-        lo = [b[0] for b in law.bounds]
-        hi = [b[1] for b in law.bounds]
         for x0 in starts:
-            x0 = _clip_to_bounds(law, np.asarray(x0, float))
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                res = optimize.least_squares(resid, x0, bounds=(lo, hi), x_scale="jac",
-                                             xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=20000)
-            val = 0.5 * float(res.fun @ res.fun)
+            x, val, ok = _wls_solve(law, data, _clip_to_bounds(law, np.asarray(x0, float)))
             if val < best_val:
-                best, best_val, converged = res.x, val, bool(res.success)
+                best, best_val, converged = x, val, ok
     return np.asarray(best, float), converged
 
 
@@ -136,7 +168,7 @@ def _covariance(law, data, x, method, at_bound):
     if method == "mle":
         H = _hessian(_negloglik(law, data), x, free)
     else:
-        resid = _wls_residuals(law, data)
+        resid = _wls_residuals(law, data, _law_scatter(law, data, x))
         J = optimize.approx_fprime(x, resid, [1e-6 * max(abs(v), 1e-3) for v in x])[:, free]
         H = J.T @ J
     try:
