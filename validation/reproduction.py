@@ -343,6 +343,35 @@ def dem_properties(frame: pd.DataFrame, s1: pd.DataFrame | None) -> list[list]:
     return rows
 
 
+def dem_strength_rows(frame: pd.DataFrame, s1: pd.DataFrame | None) -> list[list]:
+    """Per protocol and size: the mean strength ± its s.e. and the s.d., next to Table S1's
+    law (mean sigma_inf + A L^(-1/nu), s.d. B L^(-1/nu)) and the mean's distance from it in
+    units of the law's standard error of a mean of n, B L^(-1/nu) / sqrt(n) (defined for one
+    sample too, and not inflated where two samples happen to agree)."""
+    rows = []
+    for proto, g in frame.groupby("protocol"):
+        law = None
+        if s1 is not None and proto in s1.index:
+            r = s1.loc[proto]
+            law = (r.sigma_inf_over_sigma3, r.A, r.B, r.nu_FS)
+        for size, h in g.groupby("size"):
+            x = h.strength
+            n, mean = len(x), x.mean()
+            sd = x.std() if n > 1 else float("nan")
+            se = sd / np.sqrt(n) if n > 1 else float("nan")
+            cells = [proto, f"{size:g}", n,
+                     f"{mean:.3f} ± {se:.3f}" if n > 1 else f"{mean:.3f} (one sample)",
+                     f"{sd:.3f}" if n > 1 else "—"]
+            if law is None:
+                rows.append(cells + ["—", "—", "—"])
+                continue
+            m_law = float(Depinning().mean([size], law)[0])
+            s_law = float(Depinning().std([size], law)[0])
+            dist = f"{(mean - m_law) / (s_law / np.sqrt(n)):+.1f}"
+            rows.append(cells + [f"{m_law:.3f}", f"{s_law:.3f}", dist])
+    return rows
+
+
 def _mean_sd(values: pd.Series, digits: int) -> str:
     """'mean ± s.d.', or the value alone when one sample is done."""
     if len(values) < 2:
@@ -736,6 +765,11 @@ def main(argv=None):
             out.append(md_table(["protocol", "L", "samples", "Phi", "Z*", "rattlers",
                                  "at 10 % cap", "mean strain at peak"],
                                 dem_properties(frame, s1)) + "\n")
+            out.append("### DEM: the strength per size next to Table S1's law\n")
+            out.append(md_table(["protocol", "L", "samples", "mean ± s.e.", "s.d.",
+                                 "Table S1 law: mean", "Table S1 law: s.d.",
+                                 "(mean − law) / (law s.d. / √n)"],
+                                dem_strength_rows(frame, s1)) + "\n")
             out.append("### DEM at L = 20: the campaign's samples and the validation study's\n")
             out.append(md_table(["protocol", "samples", "n", "strength", "Phi", "Z*",
                                  "strain at peak", "Welch p", "Mann-Whitney p"],
