@@ -34,7 +34,10 @@ size, and the skewness of the strength (the failure-route table).
 Disorder sweeps (issue 19, ``--only disorder``): the stores ``results/disorder_<model>_<law>.store``
 of each model fitted together with one nu_FS shared across their disorders
 (``sizeeffect.scaling.fit_shared_nu``, complete indices), the exponents of L_A, L_B and
-B/sigma_inf against the disorder (``repro_disorder_fit.json``, ``repro_disorder_scaling.png``).
+B/sigma_inf against the disorder (``repro_disorder_fit.json``, ``repro_disorder_scaling.png``);
+first a table of every group's mean strength, scatter and events per site per size, where a
+group whose strength rises with L (no depinning size effect, so no L_A to scale) is named and
+left out of the shared fit.
 ``--only`` regenerates the named stores' sections of ``docs/data/repro_tables.md`` and keeps the
 others as they were.
 Lattice extras: ``repro_lattice_lengths.png`` (L_A and L_B against the disorder, with the SI's
@@ -181,14 +184,24 @@ def capped_rows(path: Path) -> list[list]:
     return rows
 
 
+def falls_with_size(g: pd.DataFrame) -> bool:
+    """Whether a group's mean strength at its largest size is below that at its smallest: the
+    sign of a depinning size effect (sigma_inf + A L^(-1/nu), A > 0), which the disorder
+    scaling of L_A = (A/sigma_inf)^nu presupposes."""
+    means = g.groupby("size")["strength"].mean()
+    return bool(means.iloc[-1] < means.iloc[0])
+
+
 def disorder_fits(bootstrap: int) -> dict:
-    """Per model, the shared-nu fit of every disorder of its sweeps (complete indices of each
-    store; uniform and Weibull thresholds together): {model: (SharedNuFit, {label: (law,
-    disorder, sizes, samples per size)})}; and each store's groups fitted on their own with
-    every law ({"<model> <law>": campaign fits}).  Writes docs/data/repro_disorder_fit.json."""
+    """Per model, the shared-nu fit of every disorder of its sweeps whose strength falls with L
+    (complete indices of each store; uniform and Weibull thresholds together): {model:
+    (SharedNuFit, {label: (law, disorder, sizes, samples per size)})}; each store's groups
+    fitted on their own with every law ({"<model> <law>": campaign fits}); and one row per
+    group of every sweep with its mean strength and scatter per size and whether it entered
+    the shared fit.  Writes docs/data/repro_disorder_fit.json."""
     from sizeeffect.scaling import SizeData, fit_shared_nu
 
-    fits, own = {}, {}
+    fits, own, trend = {}, {}, []
     for model in DISORDER_MODELS:
         groups, disorder, info = {}, {}, {}
         for law in DISORDER_LAWS:
@@ -203,6 +216,21 @@ def disorder_fits(bootstrap: int) -> dict:
                                                   method="mle", bootstrap=bootstrap, seed=0)
             for d, g in frame.groupby("disorder"):
                 label = f"{law} {d:g}"
+                stats_ = g.groupby("size")["strength"].agg(["mean", "std"])
+                per_site = (g["events"] / g["size"] ** 2).groupby(g["size"]).mean() \
+                    if "events" in g else None
+                falls = falls_with_size(g)
+                reason = next((c for c in ("stop_reason", "stop") if c in g), None)
+                cut = int((g[reason] == "max_events").sum()) if reason else 0
+                trend.append([model, law, f"{d:g}", f"{g['size'].min()}-{g['size'].max()}",
+                              int(g.groupby("size").size().min()),
+                              " → ".join(f"{v:.4g}" for v in stats_["mean"]),
+                              " → ".join(f"{v:.2g}" for v in stats_["std"]),
+                              "—" if per_site is None else
+                              " → ".join(f"{v:.3g}" for v in per_site), cut,
+                              "yes" if falls else "no: the strength rises with L"])
+                if not falls:
+                    continue
                 groups[label] = SizeData.from_frame(g[["size", "strength"]].reset_index(drop=True))
                 disorder[label] = float(d)
                 n = g.groupby("size").size()
@@ -215,8 +243,9 @@ def disorder_fits(bootstrap: int) -> dict:
                                               for k, v in info.items()}}
            for m, (r, info) in fits.items()}
     doc["each_group"] = {k: fits_json(f, include_bootstrap=False) for k, f in own.items()}
+    doc["strength_per_size"] = trend
     (DATA / "repro_disorder_fit.json").write_text(json.dumps(doc, indent=1, default=float))
-    return fits, own
+    return fits, own, trend
 
 
 def disorder_rows(fits: dict) -> tuple[list[list], list[list]]:
@@ -716,12 +745,16 @@ def main(argv=None):
     lattice = {}
     for name in a.only:
         if name == "disorder":  # issue 19: the disorder sweeps, several stores per model
-            fits, own = disorder_fits(a.bootstrap)
+            fits, own, trend = disorder_fits(a.bootstrap)
             if not fits:
                 continue
             summary, groups = disorder_rows(fits)
             out.append("## disorder: the sweeps of results/disorder_<model>_<law>.store, one "
                        "nu_FS shared across the disorders of each model\n")
+            out.append(md_table(["model", "thresholds", "disorder", "L", "samples/size",
+                                 "mean strength per size", "s.d. per size",
+                                 "events per site per size", "cut at the event limit",
+                                 "in the shared fit"], trend) + "\n")
             out.append(md_table(["model", "disorders", "L", "samples/size", "nu_FS (shared)",
                                  "exponent of L_A (SI: nu_FS)", "exponent of L_B (SI: nu_FS)",
                                  "exponent of B/sigma_inf (SI: 1)"], summary) + "\n")
