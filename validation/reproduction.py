@@ -77,6 +77,8 @@ STORES = ("dem", "damage_uncapped", "damage", "plasticity", "disorder")
 #: the models of the disorder sweeps (issue 19): results/disorder_<model>_<law>.store
 DISORDER_MODELS = ("plasticity", "damage", "coulomb")
 DISORDER_LAWS = ("uniform", "weibull")
+#: the label suffix of a model's shared fit over its uniform (weak) disorders alone
+UNIFORM_ONLY = "uniform only"
 LATTICE = ("damage_uncapped", "plasticity")  # the stores of the length-scale table
 PARAMS = ("nu", "A", "B", "L_A", "L_B", "sigma_inf")
 S1_COLUMNS = {"nu": "nu_FS", "A": "A", "B": "B", "L_A": "L_A", "L_B": "L_B",
@@ -238,6 +240,11 @@ def disorder_fits(bootstrap: int) -> dict:
         if len(groups) < 2:
             continue
         fits[model] = (fit_shared_nu(groups, disorder, bootstrap, seed=0), info)
+        weak = [k for k in groups if info[k][0] == "uniform"]
+        if 2 <= len(weak) < len(groups):  # the weak (uniform) disorders alone, beside
+            fits[f"{model}, {UNIFORM_ONLY}"] = (
+                fit_shared_nu({k: groups[k] for k in weak}, {k: disorder[k] for k in weak},
+                              bootstrap, seed=0), {k: info[k] for k in weak})
     doc = {m: {**r.as_dict(), "groups_info": {k: {"law": v[0], "disorder": v[1],
                                                   "sizes": v[2], "samples_per_size": v[3]}
                                               for k, v in info.items()}}
@@ -262,6 +269,8 @@ def disorder_rows(fits: dict) -> tuple[list[list], list[list]]:
         summary.append([model, len(info), f"{min(sizes)}-{max(sizes)}", f"{min(ns)}-{max(ns)}",
                         ci(r.nu, r.nu_ci95), ci(*e["L_A"]), ci(*e["L_B"]),
                         ci(*e["B/sigma_inf"])])
+        if UNIFORM_ONLY in model:  # its groups' parameters are in the model's own rows
+            continue
         for label, (law, d, sz, n) in info.items():
             p = r.groups[label]
             groups.append([model, law, f"{d:g}", f"{min(sz)}-{max(sz)}", n]
@@ -767,7 +776,7 @@ def main(argv=None):
                 out.append(md_table(header, fit_rows(f, None)) + "\n")
                 out.append(md_table(["group", "preferred", "ΔAIC of the others"],
                                     comparison_rows(f)) + "\n")
-            disorder_figure(fits)
+            disorder_figure({k: v for k, v in fits.items() if UNIFORM_ONLY not in k})
             continue
         store = store_path(name)
         if not store.exists():
