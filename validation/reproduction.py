@@ -104,6 +104,12 @@ def store_path(name: str) -> Path:
     return RESULTS / f"{name}_fss.store"
 
 
+def source_label(store: Path) -> str:
+    """A store's name in the fit JSONs: relative to the checkout when inside it, so that a
+    regeneration elsewhere writes the same files."""
+    return str(store.relative_to(ROOT)) if store.is_relative_to(ROOT) else str(store)
+
+
 def fit_store(name: str, bootstrap: int, frame: pd.DataFrame | None = None) -> dict:
     """Fit every group of :func:`store_path` (or only the samples of ``frame``) and write
     docs/data/repro_<name>_fit.json."""
@@ -113,7 +119,7 @@ def fit_store(name: str, bootstrap: int, frame: pd.DataFrame | None = None) -> d
     else:
         with Store.open(store) as st:
             groups = st.groups()
-        fits = fit_frame(frame, groups, str(store), laws="all", method="mle",
+        fits = fit_frame(frame, groups, source_label(store), laws="all", method="mle",
                          bootstrap=bootstrap, seed=0)
     if not fits:
         raise InputError(f"{store}: no group has two samples done at every size yet")
@@ -127,7 +133,7 @@ def method_rows(store: Path, frame: pd.DataFrame, s1: pd.DataFrame | None,
     Table S1 under them; writes docs/data/repro_dem_methods.json."""
     with Store.open(store) as st:
         groups = st.groups()
-    fits = {m: fit_frame(frame, groups, str(store), "depinning", m, bootstrap, 0)
+    fits = {m: fit_frame(frame, groups, source_label(store), "depinning", m, bootstrap, 0)
             for m in METHOD_NAMES}
     doc = {m: fits_json(f, include_bootstrap=False) for m, f in fits.items()}
     (DATA / "repro_dem_methods.json").write_text(json.dumps(doc, indent=1, default=float))
@@ -214,7 +220,7 @@ def disorder_fits(bootstrap: int) -> dict:
                 plan, store_groups = st.plan(), st.groups()
             frame = complete_indices(export_frame(store), plan)
             if frame["size"].nunique() >= 4:  # each on its own (depinning: 4 sizes or more)
-                own[f"{model} {law}"] = fit_frame(frame, store_groups, str(store), laws="all",
+                own[f"{model} {law}"] = fit_frame(frame, store_groups, source_label(store), laws="all",
                                                   method="mle", bootstrap=bootstrap, seed=0)
             for d, g in frame.groupby("disorder"):
                 label = f"{law} {d:g}"
