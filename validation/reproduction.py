@@ -224,7 +224,7 @@ def disorder_fits(bootstrap: int) -> dict:
                                                   method="mle", bootstrap=bootstrap, seed=0)
             for d, g in frame.groupby("disorder"):
                 label = f"{law} {d:g}"
-                stats_ = g.groupby("size")["strength"].agg(["mean", "std"])
+                moments = g.groupby("size")["strength"].agg(["mean", "std"])
                 per_site = (g["events"] / g["size"] ** 2).groupby(g["size"]).mean() \
                     if "events" in g else None
                 falls = falls_with_size(g)
@@ -232,8 +232,8 @@ def disorder_fits(bootstrap: int) -> dict:
                 cut = int((g[reason] == "max_events").sum()) if reason else 0
                 trend.append([model, law, f"{d:g}", f"{g['size'].min()}-{g['size'].max()}",
                               int(g.groupby("size").size().min()),
-                              " → ".join(f"{v:.4g}" for v in stats_["mean"]),
-                              " → ".join(f"{v:.2g}" for v in stats_["std"]),
+                              " → ".join(f"{v:.4g}" for v in moments["mean"]),
+                              " → ".join(f"{v:.2g}" for v in moments["std"]),
                               "—" if per_site is None else
                               " → ".join(f"{v:.3g}" for v in per_site), cut,
                               "yes" if falls else "no: the strength rises with L"])
