@@ -334,6 +334,43 @@ def test_failures_are_recorded_and_retried(tmp_path):
     assert line[:5] == ["4", "4", "3", "1", "0"]  # size wanted done failed pending
 
 
+@pytest.mark.parametrize("model, params", [
+    ("damage", {"friction_angle": 30.0}),
+    ("plasticity", {"max_strain": 4.0}),
+    ("coulomb", {"control": "stress"}),
+])
+def test_each_lattice_model_flags_a_run_cut_by_its_event_budget(model, params):
+    """``censored`` is true exactly when max_events ended the run before the strength was
+    read, and the strength so far is then below the full run's (a lower bound)."""
+    from sizeeffect import simulate
+
+    full = simulate(model, 16, seed=4, **params)
+    cut = simulate(model, 16, seed=4, max_events=10, **params)
+    assert full.scalars["censored"] is False
+    assert cut.scalars["censored"] is True and cut.scalars["events"] <= 12
+    assert cut.scalars["strength"] < full.scalars["strength"]
+
+
+def test_a_censored_sample_is_a_final_failure_not_a_strength(tmp_path):
+    """A damage run cut by max_events holds only a lower bound of its strength: the campaign
+    records it as failed with the reason, spends no retries on it (the same seed is cut
+    again) and a new run leaves it; the same samples with the default budget are done."""
+    cut = parse_config(dict(model="damage", sizes=[8], samples=3, seed=5, max_attempts=3,
+                            params={"friction_angle": 30.0, "max_events": 20}), "t.toml")
+    summary = run(cut, tmp_path / "cut")
+    assert (summary.done, summary.failed, summary.retried) == (0, 3, 0)
+    frame = export_frame(tmp_path / "cut", include_failed=True)
+    assert (frame.status == "failed").all() and (frame.attempts == 3).all()
+    assert frame.error.str.startswith("censored: the run stopped on max_events after 20 "
+                                      "events").all()
+    again = run(cut, tmp_path / "cut")
+    assert (again.done, again.failed) == (0, 0)
+    whole = parse_config(dict(model="damage", sizes=[8], samples=3, seed=5,
+                              params={"friction_angle": 30.0}), "t.toml")
+    assert run(whole, tmp_path / "whole").done == 3
+    assert (export_frame(tmp_path / "whole").events > 20).all()
+
+
 def test_export_is_read_by_sizeeffect_fit_and_recovers_weibull_modulus(tmp_path):
     cfg = config(sizes=[4, 8, 16, 32], samples=40, params={"dim": 1, "phi": 0.847},
                  sweep={"m": [3.0, 6.0]})

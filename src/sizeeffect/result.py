@@ -53,7 +53,9 @@ class SampleResult:
     ----------
     scalars : dict
         JSON-able numbers and strings; always holds ``"strength"`` (the model's
-        strength, compression positive, in the model's stress unit).
+        strength, compression positive, in the model's stress unit).  ``"censored"``:
+        True when the run ended on a budget (an event limit) before its strength reading
+        was complete; a campaign records such a sample as failed, without retrying it.
     curves : pandas.DataFrame
         One row per recorded state along the loading (stress-strain curve, events...).
     fields : dict of str to numpy.ndarray

@@ -126,6 +126,8 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
                     raise InputError(f"{source}: model {config.model!r} rejected [params] "
                                      f"(size {task.size}, sample {task.index}): {outcome.error}")
                 tries = attempts.get(task.key, 0) + 1
+                if outcome.final:  # the same seed would fail the same way: no retry
+                    tries = max(tries, config.max_attempts)
                 attempts[task.key] = tries
                 try:
                     store.record(task, outcome, tries, curves=config.store_curves,

@@ -59,16 +59,27 @@ class Outcome:
     error: str = ""
     input_error: bool = False
     lost: bool = False  # the worker process died (crash, OOM kill): no verdict on the task
+    final: bool = False  # a failure the same seed repeats (a censored run): not retried
     version: str = ""  # sizeeffect version of the worker that computed it
 
 
 def _result_outcome(model: str, result, wall_s: float, worker: str,
                     cpu_s: float | None = None) -> Outcome:
-    """The Outcome of a model's SampleResult (RuntimeError if it has no strength)."""
+    """The Outcome of a model's SampleResult (RuntimeError if it has no strength); a censored
+    run (scalar ``censored`` true: it stopped on its event budget before the strength was
+    read) is a final failure, so that no lower bound enters the fits as a strength."""
     from .. import __version__
     scalars = {k: _plain(v) for k, v in result.scalars.items()}
     if "strength" not in scalars:
         raise RuntimeError(f"model {model!r} returned no 'strength' scalar")
+    if scalars.get("censored"):
+        stop = scalars.get("stop_reason", scalars.get("stop", "?"))
+        return Outcome(ok=False, final=True, wall_s=wall_s, cpu_s=cpu_s, worker=worker,
+                       version=__version__,
+                       error=f"censored: the run stopped on {stop} after {scalars.get('events')} "
+                             f"events, before its strength was read (strength so far "
+                             f"{scalars['strength']:.6g}, a lower bound); raise max_events in "
+                             f"[params] (a new group) to measure it")
     return Outcome(ok=True, scalars=scalars, curves=result.curves,
                    fields={k: np.asarray(v) for k, v in result.fields.items()},
                    wall_s=wall_s, cpu_s=cpu_s, worker=worker, version=__version__)

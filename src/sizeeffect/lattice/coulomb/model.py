@@ -66,7 +66,9 @@ def simulate(size: int, seed, **params) -> SampleResult:
     ``peak_deviator`` = strength - p, ``homogeneous_strength`` (the Coulomb value of the
     intact material), ``strain_at_peak``, ``failed`` (an avalanche of failure_size events),
     ``events``, ``avalanches``, ``max_avalanche``, ``final_strain``, ``final_stress``,
-    ``mean_plastic_strain``, ``stop`` (max_strain|max_stress|max_events|failure), ``wall_s``.
+    ``mean_plastic_strain``, ``stop`` (max_strain|max_stress|max_events|failure), ``censored``
+    (stopped at max_events: the strength is not measured, and a campaign refuses the sample),
+    ``wall_s``.
     curves: one row per avalanche (``strain``: deviatoric strain at its start,
     ``stress_start``, ``stress_end``: axial stress before and after, ``size``, ``slip``,
     ``plastic_strain``, ``site``, ``extent``).  fields: ``eps_p`` (L x L).
@@ -127,6 +129,7 @@ def simulate(size: int, seed, **params) -> SampleResult:
         "final_stress": final_stress,
         "mean_plastic_strain": float(eps_p.mean()),
         "stop": "max_stress" if capped else _STOPS[status],
+        "censored": status == loop.STOP_EVENTS,  # cut by the event budget: strength unread
         "size": L,
         "wall_s": time.perf_counter() - t0,
         **prm.__dict__,

@@ -167,6 +167,8 @@ def _result(model, o: dict, wall_s: float) -> SampleResult:
         "max_avalanche": max_av,
         "failed": o["failed"],
         "stop_reason": o["reason"],
+        # the event budget ran out (or no cell can break): the run ended before its failure
+        "censored": o["reason"] in ("max_events", "exhausted"),
         "strain_at_peak": o["strain_at_peak"] / coh,  # axial strain, units tau_C / E0
         "dbar_at_peak": -math.expm1(o["log_ebar_at_peak"]),
         "dbar_final": model.dbar,

@@ -306,7 +306,9 @@ def simulate(size: int, seed, params: DamageParams | None = None, **kw) -> Sampl
     criterion (linearized|exact), stress
     (superposition|exact), coefficients (verified|si), self_stress, distribution, renewal, ...
     Returns a SampleResult: scalars["strength"] = peak axial compressive stress / cohesion,
-    scalars["peak_deviator"] = strength - confinement / cohesion; curves = one row per event
+    scalars["peak_deviator"] = strength - confinement / cohesion, scalars["censored"] = the run
+    ended on max_events (or no cell could break) before failing, so the strength is not
+    measured and a campaign refuses the sample; curves = one row per event
     (event, avalanche, site, load = sigma_a at the event, strain = axial strain E0-units,
     stress_after = sigma_a after the event, dbar); fields["damage"] = final L x L damage.
     Unknown or invalid parameters raise InputError naming the parameter.

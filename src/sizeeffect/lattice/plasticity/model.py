@@ -203,7 +203,9 @@ def simulate(size: int, seed, **params) -> SampleResult:
     ``flow_window`` fraction of the window.  Both are always given as
     ``peak_stress`` and ``flow_stress`` (with ``flow_stress_std``), with
     ``strain_at_peak``, ``events``, ``avalanches``, ``final_strain``,
-    ``mean_plastic_strain``, ``stop``.  Units: <tau_c> = 1, mu = 1.
+    ``mean_plastic_strain``, ``stop``, ``censored`` (stopped at max_events before the end of
+    the window: the strength is not measured, and a campaign refuses the sample).
+    Units: <tau_c> = 1, mu = 1.
     curves: the avalanche table of :class:`PlasticityRun` (one row per
     avalanche; the stress-strain curve is :func:`stress_strain` of it).
     fields: ``eps_p`` (L x L).
@@ -230,6 +232,7 @@ def simulate(size: int, seed, **params) -> SampleResult:
         "final_stress": r.final_stress,
         "mean_plastic_strain": float(r.eps_p.mean()),
         "stop": r.stop,
+        "censored": r.stop == "max_events",  # the window was cut: the strength is unread
         "size": r.size,
         **{k: v for k, v in checked.__dict__.items() if k != "strength_definition"},
     }
