@@ -71,3 +71,33 @@ def sample_outputs(*, scalars: str, field: str, table_flag: str, table: str, plo
         return run
 
     return decorate
+
+
+def driving_options(defaults: dict, *, slip: str, strain: str, propagator: str):
+    """The driving options shared by the two slip models (plasticity, Coulomb): ``--increment``,
+    ``--increment-law``, ``--max-strain``, ``--max-events`` and ``--kernel-order``, with the
+    model's ``defaults``; ``slip`` names the increment and its unit, ``strain`` the strain that
+    ``--max-strain`` bounds, ``propagator`` the kernel(s) that ``--kernel-order`` sets."""
+    from .plasticity.params import INCREMENT_LAWS
+
+    def decorate(command):
+        for option in reversed((
+                click.option("--increment", default=defaults["increment"], show_default=True,
+                             type=float, help=f"Mean {slip} per event."),
+                click.option("--increment-law", default=defaults["increment_law"],
+                             show_default=True, type=click.Choice(INCREMENT_LAWS),
+                             help="fixed, uniform on [0, 2 increment], or exponential."),
+                click.option("--max-strain", default=defaults["max_strain"], show_default=True,
+                             type=float, help=f"Stop when the {strain} would exceed this."),
+                click.option("--max-events", default=defaults["max_events"], show_default=True,
+                             type=int, help="Stop at the end of the avalanche reaching this "
+                                            "many events (0: no limit)."),
+                click.option("--kernel-order", default=str(defaults["kernel_order"]),
+                             show_default=True, type=click.Choice(["2", "4"]),
+                             callback=lambda c, p, v: int(v),
+                             help=f"Lattice symbols of the {propagator}: 2 (a = 2 - 2cos q) or "
+                                  f"4 (fourth order)."))):
+            command = option(command)
+        return command
+
+    return decorate

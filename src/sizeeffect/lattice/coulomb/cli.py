@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import click
 
-from ..cli import sample_inputs, sample_outputs
-from ..plasticity.params import DISTRIBUTIONS, INCREMENT_LAWS
+from ..cli import driving_options, sample_inputs, sample_outputs
+from ..plasticity.params import DISTRIBUTIONS
 from .params import CONTROLS, DEFAULTS as _D
 
 
@@ -19,27 +19,17 @@ from .params import CONTROLS, DEFAULTS as _D
               help="Internal friction angle phi (degrees).")
 @click.option("--confinement", default=_D["confinement"], show_default=True, type=float,
               help="Confining stress p on x (compression positive, units tau_C).")
-@click.option("--increment", default=_D["increment"], show_default=True, type=float,
-              help="Mean plastic slip per event (units tau_C / modulus).")
-@click.option("--increment-law", default=_D["increment_law"], show_default=True,
-              type=click.Choice(INCREMENT_LAWS),
-              help="fixed, uniform on [0, 2 increment], or exponential.")
+@driving_options(_D, slip="plastic slip (units tau_C / modulus)", strain="deviatoric strain",
+                 propagator="propagators")
 @click.option("--renewal/--no-renewal", default=_D["renewal"], show_default=True,
               help="Redraw a cell's cohesion after each of its events (else quenched).")
 @click.option("--control", default=_D["control"], show_default=True,
               type=click.Choice(CONTROLS), help="Imposed deviatoric strain or axial stress.")
-@click.option("--max-strain", default=_D["max_strain"], show_default=True, type=float,
-              help="Stop when the deviatoric strain would exceed this.")
-@click.option("--max-events", default=_D["max_events"], show_default=True, type=int,
-              help="Stop at the end of the avalanche reaching this many events (0: no limit).")
 @click.option("--max-stress", default=None, type=float,
               help="Stop the ramp where the next avalanche would start above this axial "
                    "stress (units tau_C) [default: no limit].")
 @click.option("--failure-size", default=None, type=int,
               help="Avalanche size (events) taken as one that does not stop [default: L^2].")
-@click.option("--kernel-order", default=_D["kernel_order"], show_default=True,
-              type=click.Choice(["2", "4"]), callback=lambda c, p, v: int(v),
-              help="Lattice symbols of the propagators: 2 (a = 2 - 2cos q) or 4.")
 @sample_outputs(scalars="the scalars (strength, events, avalanches, ...)",
                 field="the final plastic slip as array 'eps_p' (L x L)",
                 table_flag="--avalanches", table="the avalanche catalogue (one row per avalanche)",
