@@ -30,7 +30,11 @@ a range with fewer than 4 sizes is named, not fitted), and the issue's goal (nu_
 0.15, sigma_inf within 5 % of Table S1) with the Table S1 values our intervals hold.  A size
 with fewer than 2 samples done (a campaign still running) is left out of the DEM fits and named.  The DEM section's title says whether the store holds every planned sample.
 Damage extra: the effective damage at the peak load and the events per site, per group and
-size, and the skewness of the strength (the failure-route table).
+size, and the skewness of the strength (the failure-route table).  Larger sizes of a few groups
+live in their own stores (``EXTENSIONS``: issue 16's ``damage_uncapped_L512.store``, the same
+parameters and seed): they join the per-size tables, and a drift table fits the depinning law
+over each range of ``DRIFT_RANGES`` (``repro_<name>_drift.json``) while the fit over the main
+store's sizes predicts their mean and scatter; the main fits stay those of the main store.
 Disorder sweeps (issue 19, ``--only disorder``): the stores ``results/disorder_<model>_<law>.store``
 of each model fitted together with one nu_FS shared across their disorders
 (``sizeeffect.scaling.fit_shared_nu``, complete indices), the exponents of L_A, L_B and
@@ -647,8 +651,8 @@ def family_rows(frame: pd.DataFrame, size: int = 20, inertial: float = 5e-5) -> 
 # ---- lattice extras ----------------------------------------------------------------------
 def damage_state_rows(frame: pd.DataFrame) -> list[list]:
     """How damaged the samples are when they fail: effective damage D_bar at the peak load
-    and events per site, per group and size (the per-site damage cap is 0.99; under stress
-    control, the campaign's mode, no D_bar stop applies: a run ends on the failure avalanche)."""
+    and events per site, per group and size (the damage state is unbounded since issue 16;
+    under stress control, the campaign's mode, a run ends on the failure avalanche)."""
     rows = []
     for label, g in frame.groupby("group", sort=True):
         for size, h in g.groupby("size"):
@@ -678,6 +682,72 @@ def damage_route_rows(frame: pd.DataFrame) -> list[list]:
             rows.append([label, f"{size:g}", len(h), f"{stats.skew(h.strength):.2f}",
                          f"{np.corrcoef(h.strength, h.dbar_at_peak)[0, 1]:.2f}", *cells])
     return rows
+
+
+#: stores that add sizes to the groups of a section (same model, parameters and seed, so the
+#: same samples the section's campaign would have made): issue 16's L = 512
+EXTENSIONS = {"damage_uncapped": ("damage_uncapped_L512",)}
+#: the size ranges of the drift table (issue 16: does nu_FS stop drifting once L = 512 is in?)
+DRIFT_RANGES = ((16, 128), (32, 256), (16, 256), (64, 512), (32, 512), (16, 512))
+
+
+def extension_frame(name: str, frame: pd.DataFrame) -> pd.DataFrame:
+    """The done samples of the stores extending section ``name`` (:data:`EXTENSIONS`),
+    complete indices at each of their sizes, labelled as the section's groups of ``frame``
+    (matched by params hash; a group the section does not have is refused)."""
+    labels = dict(zip(frame.params_hash, frame.group))
+    parts = []
+    for ext in EXTENSIONS.get(name, ()):
+        path = RESULTS / f"{ext}.store"
+        if not path.exists():
+            continue
+        with Store.open(path) as st:
+            plan = st.plan()
+        part = complete_indices(export_frame(path), plan)
+        unknown = sorted(set(part.params_hash) - set(labels))
+        if unknown:
+            raise InputError(f"{path}: groups {unknown} are not groups of {store_path(name)}")
+        parts.append(part.assign(group=part.params_hash.map(labels)))
+    return pd.concat(parts, ignore_index=True) if parts else frame.iloc[:0]
+
+
+def drift_rows(name: str, frame: pd.DataFrame, extra: pd.DataFrame, fits: dict,
+               bootstrap: int) -> tuple[list[list], list[list]]:
+    """For each group that ``extra`` extends: the depinning law over each size range of
+    :data:`DRIFT_RANGES` (specimen MLE, bootstrap intervals), and the section's fit (``fits``,
+    over the section's sizes) predicting the mean and scatter at the extra sizes, against what
+    the samples there give.  Writes docs/data/repro_<name>_drift.json."""
+    with Store.open(store_path(name)) as st:
+        groups = st.groups()
+    both = pd.concat([frame, extra], ignore_index=True)
+    rows, checks, doc = [], [], {}
+    for label in sorted(set(extra.group)):
+        sub = both[both.group == label]
+        for lo, hi in DRIFT_RANGES:
+            part = sub[(sub["size"] >= lo) & (sub["size"] <= hi)]
+            if part["size"].nunique() < 4:
+                continue
+            rep = fit_frame(part, groups, f"{source_label(store_path(name))} and extensions "
+                            f"(L = {lo}-{hi})", "depinning", "mle", bootstrap, 0)[label][0]
+            dep = rep.laws["depinning"]
+            doc.setdefault(label, {})[f"{lo}-{hi}"] = rep.to_json(include_bootstrap=False)
+            rows.append([label, f"{lo}-{hi}", f"{int(rep.data.n.min())}-{int(rep.data.n.max())}"]
+                        + [format_param(dep, p, "markdown") for p in ("nu", "sigma_inf", "A",
+                                                                       "B")])
+        rep = fits[label][0]
+        for size, h in extra[extra.group == label].groupby("size"):
+            pred = rep.predict([size]).set_index("law").loc["depinning"]
+            n, mean, sd = len(h), h.strength.mean(), h.strength.std()
+            se_mean, se_sd = sd / np.sqrt(n), sd / np.sqrt(2 * (n - 1))
+            z = [(obs - pred[k]) / np.hypot(se, (pred[f"{k}_hi"] - pred[f"{k}_lo"]) / 3.92)
+                 for obs, se, k in ((mean, se_mean, "mean"), (sd, se_sd, "std"))]
+            checks.append([label, f"{size:g}", n, f"{mean:.4f} ± {se_mean:.4f}",
+                           f"{pred['mean']:.4f} [{pred['mean_lo']:.4f}, {pred['mean_hi']:.4f}]",
+                           f"{z[0]:+.1f}", f"{sd:.4f} ± {se_sd:.4f}",
+                           f"{pred['std']:.4f} [{pred['std_lo']:.4f}, {pred['std_hi']:.4f}]",
+                           f"{z[1]:+.1f}"])
+    (DATA / f"repro_{name}_drift.json").write_text(json.dumps(doc, indent=1, default=float))
+    return rows, checks
 
 
 def _finite(v) -> float:
@@ -800,6 +870,7 @@ def main(argv=None):
             with Store.open(store) as st:
                 plan = st.plan()
             subset = frame = complete_indices(frame, plan)
+            extra = extension_frame(name, frame)
         if name == "dem":
             with Store.open(store) as st:
                 planned = sum(st.plan().values()) * len(st.groups())
@@ -807,6 +878,10 @@ def main(argv=None):
                      f"partial: the campaign is still running, {planned} planned")
             out.append(f"## {name}: {len(frame)} done samples of results/{store.name} "
                        f"({state})\n")
+        elif name in EXTENSIONS and not extra.empty:
+            out.append(f"## {name}: {len(frame)} done samples, and {len(extra)} at "
+                       f"L = {', '.join(f'{x:g}' for x in sorted(set(extra['size'])))} in "
+                       f"{', '.join(f'results/{e}.store' for e in EXTENSIONS[name])}\n")
         else:
             out.append(f"## {name}: {len(frame)} done samples\n")
         if name == "dem":
@@ -827,13 +902,13 @@ def main(argv=None):
         if name == "damage_uncapped":
             out.append(md_table(["group", "L", "samples", "mean strength ± s.d.",
                                  "D_bar at peak: mean [min, max]", "events per site"],
-                                damage_state_rows(frame)) + "\n")
+                                damage_state_rows(pd.concat([frame, extra]))) + "\n")
             out.append("### damage: two failure routes (weaker half against strongest tenth)\n")
             out.append(md_table(["group", "L", "samples", "skewness of the strength",
                                  "corr(strength, D_bar at peak)",
                                  "weaker half: D_bar at peak / events per site",
                                  "strongest tenth: D_bar at peak / events per site"],
-                                damage_route_rows(frame)) + "\n")
+                                damage_route_rows(pd.concat([frame, extra]))) + "\n")
         if name == "dem":
             subset, left_out = fittable(frame)
             if left_out:
@@ -880,6 +955,20 @@ def main(argv=None):
                                 verdict_rows(fits, s1)) + "\n")
         elif name in LATTICE:
             lattice[name] = fits
+        if name in EXTENSIONS:
+            exts = ", ".join(f"results/{e}.store" for e in EXTENSIONS[name])
+            if extra.empty:
+                out.append(f"Larger sizes ({exts}): no group has 2 samples done yet.\n")
+                continue
+            drift, checks = drift_rows(name, frame, extra, fits, a.bootstrap)
+            out.append(f"### {name}: the depinning law over each size range, with the larger "
+                       f"sizes of {exts} (does nu_FS stop drifting?)\n")
+            out.append(md_table(["group", "L", "samples/size", "nu_FS", "sigma_inf", "A", "B"],
+                                drift) + "\n")
+            out.append(f"### {name}: the fit over the campaign's sizes predicting the larger "
+                       f"ones (95 % bootstrap bands; z: difference over the combined error)\n")
+            out.append(md_table(["group", "L", "samples", "mean ± s.e.", "predicted mean",
+                                 "z", "s.d. ± s.e.", "predicted s.d.", "z"], checks) + "\n")
     if set(LATTICE) <= set(lattice):
         out.append("## lattice length scales against the disorder\n")
         out.append(md_table(["model", "scale", "disorder 0.2 → 0.5", "ratio",
