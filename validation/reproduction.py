@@ -673,7 +673,7 @@ def damage_route_rows(frame: pd.DataFrame) -> list[list]:
     rows = []
     for label, g in frame.groupby("group", sort=True):
         for size, h in g.groupby("size"):
-            if len(h) < 2:
+            if len(h) < MIN_SPREAD:  # a skewness or correlation of fewer says nothing
                 continue
             h = h.sort_values("strength")
             weak, strong = h.iloc[:len(h) // 2], h.iloc[-max(len(h) // 10, 1):]
@@ -687,6 +687,8 @@ def damage_route_rows(frame: pd.DataFrame) -> list[list]:
 #: stores that add sizes to the groups of a section (same model, parameters and seed, so the
 #: same samples the section's campaign would have made): issue 16's L = 512
 EXTENSIONS = {"damage_uncapped": ("damage_uncapped_L512",)}
+#: fewest samples at a size for its skewness, correlation or the error of its s.d.
+MIN_SPREAD = 5
 #: the size ranges of the drift table (issue 16: does nu_FS stop drifting once L = 512 is in?)
 DRIFT_RANGES = ((16, 128), (32, 256), (16, 256), (64, 512), (32, 512), (16, 512))
 
@@ -741,11 +743,14 @@ def drift_rows(name: str, frame: pd.DataFrame, extra: pd.DataFrame, fits: dict,
             se_mean, se_sd = sd / np.sqrt(n), sd / np.sqrt(2 * (n - 1))
             z = [(obs - pred[k]) / np.hypot(se, (pred[f"{k}_hi"] - pred[f"{k}_lo"]) / 3.92)
                  for obs, se, k in ((mean, se_mean, "mean"), (sd, se_sd, "std"))]
+            if n < MIN_SPREAD:  # errors estimated from so few samples are no errors
+                z = [float("nan")] * 2
             checks.append([label, f"{size:g}", n, f"{mean:.4f} ± {se_mean:.4f}",
                            f"{pred['mean']:.4f} [{pred['mean_lo']:.4f}, {pred['mean_hi']:.4f}]",
-                           f"{z[0]:+.1f}", f"{sd:.4f} ± {se_sd:.4f}",
+                           f"{z[0]:+.1f}" if np.isfinite(z[0]) else f"— (n < {MIN_SPREAD})",
+                           f"{sd:.4f} ± {se_sd:.4f}",
                            f"{pred['std']:.4f} [{pred['std_lo']:.4f}, {pred['std_hi']:.4f}]",
-                           f"{z[1]:+.1f}"])
+                           f"{z[1]:+.1f}" if np.isfinite(z[1]) else f"— (n < {MIN_SPREAD})"])
     (DATA / f"repro_{name}_drift.json").write_text(json.dumps(doc, indent=1, default=float))
     return rows, checks
 
