@@ -64,7 +64,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from sizeeffect.campaign.report import export_frame, fit_frame, fit_groups, fits_json  # noqa: E402
+from sizeeffect.campaign.report import export_frame, fit_frame, fits_json  # noqa: E402
 from sizeeffect.campaign.store import Store  # noqa: E402
 from sizeeffect.errors import InputError  # noqa: E402
 from sizeeffect.scaling.laws import Depinning  # noqa: E402
@@ -119,12 +119,11 @@ def fit_store(name: str, bootstrap: int, frame: pd.DataFrame | None = None) -> d
     docs/data/repro_<name>_fit.json."""
     store = store_path(name)
     if frame is None:
-        fits = fit_groups(store, laws="all", method="mle", bootstrap=bootstrap, seed=0)
-    else:
-        with Store.open(store) as st:
-            groups = st.groups()
-        fits = fit_frame(frame, groups, source_label(store), laws="all", method="mle",
-                         bootstrap=bootstrap, seed=0)
+        frame = export_frame(store)
+    with Store.open(store) as st:
+        groups = st.groups()
+    fits = fit_frame(frame, groups, source_label(store), laws="all", method="mle",
+                     bootstrap=bootstrap, seed=0)
     if not fits:
         raise InputError(f"{store}: no group has two samples done at every size yet")
     write_fits(fits, f"repro_{name}_fit")
@@ -512,8 +511,8 @@ def dem_window_fits(store_dir: Path, frame: pd.DataFrame, window: float, bootstr
     finally:
         store.close()
     early = windowed_strengths(store_dir, frame, window)
-    fits = fit_frame(early, groups, f"{store_dir} (peak over {window:.0%})", "all", "mle",
-                     bootstrap, 0, 2.0)
+    fits = fit_frame(early, groups, f"{source_label(store_dir)} (peak over {window:.0%})",
+                     "all", "mle", bootstrap, 0, 2.0)
     write_fits(fits, "repro_dem_window_fit", window=window)
     return fits
 
@@ -567,8 +566,8 @@ def min_size_rows(store: Path, frame: pd.DataFrame, s1: pd.DataFrame | None,
             unfitted.append([f"L >= {lmin}", f"{nsizes} sizes with 2 or more samples: not "
                              f"fitted (the law's 4 parameters need 4)"] + [""] * (len(PARAMS) + 2))
             continue
-        fits[lmin] = fit_frame(sub, groups, f"{store} (L >= {lmin})", "depinning", "mle",
-                               bootstrap, 0)
+        fits[lmin] = fit_frame(sub, groups, f"{source_label(store)} (L >= {lmin})",
+                               "depinning", "mle", bootstrap, 0)
         doc[str(lmin)] = fits_json(fits[lmin], include_bootstrap=False)
     (DATA / "repro_dem_min_size.json").write_text(json.dumps(doc, indent=1, default=float))
     labels = next(iter(fits.values())).keys() if fits else []
