@@ -53,9 +53,10 @@ def test_extension_samples_join_their_groups_and_only_the_ranges_that_reach_them
     fits = repro.fit_frame(frame, repro.Store.open(tmp_path / "wl_fss.store").groups(),
                            "wl", "depinning", "mle", 0, 0)
     drift, checks = repro.drift_rows("wl", frame, extra, fits, bootstrap=0)
-    # (16, 64) has 3 sizes: not fitted; the others are, and only those reaching 64 hold its 12
-    assert [r[1] for r in drift] == ["4-32", "8-64", "4-64"]
-    assert [r[2] for r in drift] == ["30-30", "12-30", "12-30"]
+    # a range is fitted where a group has both its ends and 4 sizes: (16, 64) has 3 sizes, and
+    # m = 3.0 stops at 32; only the ranges reaching 64 hold its 12 samples
+    assert [r[:3] for r in drift] == [["m=3.0", "4-32", "30-30"], ["m=6.0", "4-32", "30-30"],
+                                      ["m=6.0", "8-64", "12-30"], ["m=6.0", "4-64", "12-30"]]
     (row,) = checks
     assert row[:3] == ["m=6.0", "64", 12]
     assert (tmp_path / "repro_wl_drift.json").exists()

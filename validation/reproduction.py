@@ -714,19 +714,20 @@ def extension_frame(name: str, frame: pd.DataFrame) -> pd.DataFrame:
 
 def drift_rows(name: str, frame: pd.DataFrame, extra: pd.DataFrame, fits: dict,
                bootstrap: int) -> tuple[list[list], list[list]]:
-    """For each group that ``extra`` extends: the depinning law over each size range of
-    :data:`DRIFT_RANGES` (specimen MLE, bootstrap intervals), and the section's fit (``fits``,
-    over the section's sizes) predicting the mean and scatter at the extra sizes, against what
-    the samples there give.  Writes docs/data/repro_<name>_drift.json."""
+    """For every group: the depinning law over each size range of :data:`DRIFT_RANGES` whose
+    two ends are sizes the group has (specimen MLE, bootstrap intervals); and for each group
+    that ``extra`` extends, the section's fit (``fits``, over the section's sizes) predicting
+    the mean and scatter at the extra sizes, against what the samples there give.  Writes
+    docs/data/repro_<name>_drift.json."""
     with Store.open(store_path(name)) as st:
         groups = st.groups()
     both = pd.concat([frame, extra], ignore_index=True)
     rows, checks, doc = [], [], {}
-    for label in sorted(set(extra.group)):
+    for label in sorted(set(both.group)):
         sub = both[both.group == label]
         for lo, hi in DRIFT_RANGES:
             part = sub[(sub["size"] >= lo) & (sub["size"] <= hi)]
-            if part["size"].nunique() < 4:
+            if part["size"].nunique() < 4 or {lo, hi} - set(part["size"]):
                 continue
             rep = fit_frame(part, groups, f"{source_label(store_path(name))} and extensions "
                             f"(L = {lo}-{hi})", "depinning", "mle", bootstrap, 0)[label][0]
@@ -735,6 +736,7 @@ def drift_rows(name: str, frame: pd.DataFrame, extra: pd.DataFrame, fits: dict,
             rows.append([label, f"{lo}-{hi}", f"{int(rep.data.n.min())}-{int(rep.data.n.max())}"]
                         + [format_param(dep, p, "markdown") for p in ("nu", "sigma_inf", "A",
                                                                        "B")])
+    for label in sorted(set(extra.group)):
         rep = fits[label][0]
         for size, h in extra[extra.group == label].groupby("size"):
             pred = rep.predict([size]).set_index("law").loc["depinning"]
@@ -966,7 +968,7 @@ def main(argv=None):
                 continue
             drift, checks = drift_rows(name, frame, extra, fits, a.bootstrap)
             out.append(f"### {name}: the depinning law over each size range, with the larger "
-                       f"sizes of {exts} (does nu_FS stop drifting?)\n")
+                       f"sizes of {exts} where a group has them (does nu_FS stop drifting?)\n")
             out.append(md_table(["group", "L", "samples/size", "nu_FS", "sigma_inf", "A", "B"],
                                 drift) + "\n")
             out.append(f"### {name}: the fit over the campaign's sizes predicting the larger "
