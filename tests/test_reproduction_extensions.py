@@ -3,6 +3,7 @@ L = 512) joins them by params hash, keeps complete indices, and enters only the 
 that reach it."""
 
 import importlib.util
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -50,8 +51,9 @@ def test_extension_samples_join_their_groups_and_only_the_ranges_that_reach_them
     extra = repro.extension_frame("wl", frame)
     assert len(extra) == 12 and set(extra.group) == {"m=6.0"}  # the main store's label
     assert (extra["size"] == 64).all()
-    fits = repro.fit_frame(frame, repro.Store.open(tmp_path / "wl_fss.store").groups(),
-                           "wl", "depinning", "mle", 0, 0)
+    with repro.Store.open(tmp_path / "wl_fss.store") as st:
+        groups = st.groups()
+    fits = repro.fit_frame(frame, groups, "wl", "depinning", "mle", 20, 0)  # a band to test
     drift, checks = repro.drift_rows("wl", frame, extra, fits, bootstrap=0)
     # a range is fitted where a group has both its ends and 4 sizes: (16, 64) has 3 sizes, and
     # m = 3.0 stops at 32; only the ranges reaching 64 hold its 12 samples
@@ -59,6 +61,11 @@ def test_extension_samples_join_their_groups_and_only_the_ranges_that_reach_them
                                       ["m=6.0", "8-64", "12-30"], ["m=6.0", "4-64", "12-30"]]
     (row,) = checks
     assert row[:3] == ["m=6.0", "64", 12]
+    assert re.fullmatch(r"[+-]\d+\.\d", row[5]) and re.fullmatch(r"[+-]\d+\.\d", row[8])
+    no_band = repro.fit_frame(frame, groups, "wl", "depinning", "mle", 0, 0)
+    assert repro.drift_rows("wl", frame, extra, no_band, 0)[1][0][5] == "— (no bootstrap band)"
+    few = extra[extra["index"] < 3]  # 3 samples: no z at all
+    assert repro.drift_rows("wl", frame, few, fits, 0)[1][0][5] == "— (n < 5)"
     assert (tmp_path / "repro_wl_drift.json").exists()
 
 

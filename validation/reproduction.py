@@ -742,16 +742,19 @@ def drift_rows(name: str, frame: pd.DataFrame, extra: pd.DataFrame, fits: dict,
             pred = rep.predict([size]).set_index("law").loc["depinning"]
             n, mean, sd = len(h), h.strength.mean(), h.strength.std()
             se_mean, se_sd = sd / np.sqrt(n), sd / np.sqrt(2 * (n - 1))
-            z = [(obs - pred[k]) / np.hypot(se, (pred[f"{k}_hi"] - pred[f"{k}_lo"]) / 3.92)
-                 for obs, se, k in ((mean, se_mean, "mean"), (sd, se_sd, "std"))]
-            if n < MIN_SPREAD:  # errors estimated from so few samples are no errors
-                z = [float("nan")] * 2
+
+            def z_cell(obs, se, key):
+                if n < MIN_SPREAD:  # errors estimated from so few samples are no errors
+                    return f"— (n < {MIN_SPREAD})"
+                band = (pred[f"{key}_hi"] - pred[f"{key}_lo"]) / 3.92  # 95 % band -> s.e.
+                z = (obs - pred[key]) / np.hypot(se, band)
+                return f"{z:+.1f}" if np.isfinite(z) else "— (no bootstrap band)"
+
             checks.append([label, f"{size:g}", n, f"{mean:.4f} ± {se_mean:.4f}",
                            f"{pred['mean']:.4f} [{pred['mean_lo']:.4f}, {pred['mean_hi']:.4f}]",
-                           f"{z[0]:+.1f}" if np.isfinite(z[0]) else f"— (n < {MIN_SPREAD})",
-                           f"{sd:.4f} ± {se_sd:.4f}",
+                           z_cell(mean, se_mean, "mean"), f"{sd:.4f} ± {se_sd:.4f}",
                            f"{pred['std']:.4f} [{pred['std_lo']:.4f}, {pred['std_hi']:.4f}]",
-                           f"{z[1]:+.1f}" if np.isfinite(z[1]) else f"— (n < {MIN_SPREAD})"])
+                           z_cell(sd, se_sd, "std")])
     (DATA / f"repro_{name}_drift.json").write_text(json.dumps(doc, indent=1, default=float))
     return rows, checks
 
@@ -876,7 +879,7 @@ def main(argv=None):
             with Store.open(store) as st:
                 plan = st.plan()
             subset = frame = complete_indices(frame, plan)
-            extra = extension_frame(name, frame)
+        extra = extension_frame(name, frame)  # empty unless the section has EXTENSIONS
         if name == "dem":
             with Store.open(store) as st:
                 planned = sum(st.plan().values()) * len(st.groups())
@@ -884,7 +887,7 @@ def main(argv=None):
                      f"partial: the campaign is still running, {planned} planned")
             out.append(f"## {name}: {len(frame)} done samples of results/{store.name} "
                        f"({state})\n")
-        elif name in EXTENSIONS and not extra.empty:
+        elif not extra.empty:
             out.append(f"## {name}: {len(frame)} done samples, and {len(extra)} at "
                        f"L = {', '.join(f'{x:g}' for x in sorted(set(extra['size'])))} in "
                        f"{', '.join(f'results/{e}.store' for e in EXTENSIONS[name])}\n")
@@ -906,15 +909,16 @@ def main(argv=None):
             dem_phi_zstar_figure(frame, s1)
             dem_curves_figure(store, frame)
         if name == "damage_uncapped":
+            per_size = pd.concat([frame, extra])
             out.append(md_table(["group", "L", "samples", "mean strength ± s.d.",
                                  "D_bar at peak: mean [min, max]", "events per site"],
-                                damage_state_rows(pd.concat([frame, extra]))) + "\n")
+                                damage_state_rows(per_size)) + "\n")
             out.append("### damage: two failure routes (weaker half against strongest tenth)\n")
             out.append(md_table(["group", "L", "samples", "skewness of the strength",
                                  "corr(strength, D_bar at peak)",
                                  "weaker half: D_bar at peak / events per site",
                                  "strongest tenth: D_bar at peak / events per site"],
-                                damage_route_rows(pd.concat([frame, extra]))) + "\n")
+                                damage_route_rows(per_size)) + "\n")
         if name == "dem":
             subset, left_out = fittable(frame)
             if left_out:

@@ -78,9 +78,9 @@ def _result_outcome(model: str, result, wall_s: float, worker: str,
                        version=__version__,
                        error=f"censored: the run stopped on {stop} after {scalars.get('events')} "
                              f"events, before its strength was read (strength so far "
-                             f"{scalars['strength']:.6g}, a lower bound); its attempts are marked used "
-                             f"up, since the same seed stops the same way: raise max_events in "
-                             f"[params] (a new group) to measure it")
+                             f"{scalars['strength']:.6g}, a lower bound); its attempts are "
+                             f"marked used up, since the same seed stops the same way: raise "
+                             f"max_events in [params] (a new group) to measure it")
     return Outcome(ok=True, scalars=scalars, curves=result.curves,
                    fields={k: np.asarray(v) for k, v in result.fields.items()},
                    wall_s=wall_s, cpu_s=cpu_s, worker=worker, version=__version__)
