@@ -200,10 +200,26 @@ def test_a_sample_costs_the_smaller_of_its_wall_and_cpu_time():
     assert list(sample_cost(samples)) == [10.0, 10.0, 14.0]
     assert list(sample_cost(samples.drop(columns="cpu_s"))) == [30.0, 10.0, 14.0]
     counts = pd.DataFrame({"group": ["g"], "size": [10], "pending": [3]})
-    assert estimate(samples, counts).sample_seconds == pytest.approx(3 * 34.0 / 3, rel=1e-12)
-    assert "CPU times (wall times for the 1 of 3 stored without one)" in estimate(samples, counts).text(1)
     assert "samples' CPU times;" in estimate(samples.iloc[:2], counts).text(1)
     assert "samples' wall times;" in estimate(samples.drop(columns="cpu_s"), counts).text(1)
+    assert estimate(samples.iloc[2:], counts).sample_seconds == pytest.approx(3 * 14.0, rel=1e-12)
+
+
+def test_where_a_size_has_cpu_timed_samples_its_older_wall_times_are_not_read():
+    """Size 10: two CPU-timed samples (10 s) and one older, wall-only one read under load
+    (80 s): charged 10 s, not the mean 33.3 s.  Size 20 has wall times only (40 s): they are
+    read.  So L = 10 costs 10 s, L = 20 40 s, and the basis names the wall-timed remainder."""
+    from sizeeffect.campaign.eta import comparable_costs, estimate
+
+    samples = pd.DataFrame({"params_hash": "g", "size": [10, 10, 10, 20],
+                            "wall_s": [30.0, 12.0, 80.0, 40.0], "cpu_s": [10.0, 10.0, np.nan, np.nan]})
+    assert list(comparable_costs(samples).index) == [0, 1, 3]
+    counts = pd.DataFrame({"group": ["g", "g"], "size": [10, 20], "pending": [2, 1]})
+    est = estimate(samples, counts)
+    assert est.sample_seconds == pytest.approx(2 * 10.0 + 40.0, rel=1e-12)
+    assert "CPU times (wall times for the 1 of 3 stored without one" in est.text(1)
+    other = samples.assign(params_hash=["g", "g", "h", "h"])  # per group: h's wall time stays
+    assert list(comparable_costs(other).index) == [0, 1, 2, 3]
 
 
 def test_store_records_each_sample_cpu_time_and_reads_stores_without_it(tmp_path):

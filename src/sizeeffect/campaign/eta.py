@@ -15,7 +15,10 @@ Wall times carry the load of the machine at the time: a DEM sample at L = 113 to
 the shared 2-core box under load and 18 min with the cores to itself.  A single-threaded
 worker's CPU time does not (it is what the sample takes on an idle core), and for a sample
 that ran on several threads the wall time is the smaller.  Samples stored before the CPU time
-was recorded (17 Dec 2026) have their wall time only.
+was recorded (17 Dec 2026) have their wall time only; at a size of a group where some samples
+have a CPU time, those alone set its cost (:func:`comparable_costs`), because the older wall
+times were read under loads that overstated the cost up to ~8x (LC2 L = 80 of
+``results/dem_fss.store``: 7571 s of wall time against 970-984 s of CPU for the two after it).
 """
 
 from __future__ import annotations
@@ -156,9 +159,21 @@ def sample_cost(samples: pd.DataFrame) -> pd.Series:
     return wall.where(~(cpu > 0) | (wall <= cpu), cpu)
 
 
+def comparable_costs(samples: pd.DataFrame) -> pd.DataFrame:
+    """The done samples whose cost the estimate reads: at a group's size where some have a
+    CPU time, only those; elsewhere all (wall times only)."""
+    if "cpu_s" not in samples or samples.empty:
+        return samples
+    has_cpu = samples["cpu_s"].astype(float) > 0
+    any_cpu = has_cpu.groupby([samples["params_hash"], samples["size"]]).transform("any")
+    return samples[has_cpu | ~any_cpu]
+
+
 def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
     """The cost of the pending samples of ``counts`` (:meth:`Store.counts`) from the done
-    ``samples`` (:meth:`Store.costs`: params_hash, size, wall_s and optionally cpu_s)."""
+    ``samples`` (:meth:`Store.costs`: params_hash, size, wall_s and optionally cpu_s), read
+    through :func:`comparable_costs`."""
+    samples = comparable_costs(samples)
     models = {}
     cost = sample_cost(samples) if len(samples) else pd.Series(dtype=float)
     for grp, g in samples.groupby("params_hash"):
@@ -193,7 +208,8 @@ def _basis(samples: pd.DataFrame) -> str:
         return "wall times"
     if n_cpu == n:
         return "CPU times"
-    return f"CPU times (wall times for the {n - n_cpu} of {n} stored without one)"
+    return (f"CPU times (wall times for the {n - n_cpu} of {n} stored without one, at sizes "
+            f"with no CPU-timed sample)")
 
 
 def workers_of(executor: str | None) -> int | None:
