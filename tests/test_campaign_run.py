@@ -203,6 +203,9 @@ def test_a_sample_costs_the_smaller_of_its_wall_and_cpu_time():
     assert "samples' CPU times;" in estimate(samples.iloc[:2], counts).text(1)
     assert "samples' wall times;" in estimate(samples.drop(columns="cpu_s"), counts).text(1)
     assert estimate(samples.iloc[2:], counts).sample_seconds == pytest.approx(3 * 14.0, rel=1e-12)
+    mixed = estimate(samples, counts)  # the wall-only sample sits at a CPU-timed size: set aside
+    assert mixed.sample_seconds == pytest.approx(3 * 10.0, rel=1e-12)
+    assert "CPU times (1 older wall times at CPU-timed sizes set aside)" in mixed.text(1)
 
 
 def test_where_a_size_has_cpu_timed_samples_its_older_wall_times_are_not_read():
@@ -217,7 +220,8 @@ def test_where_a_size_has_cpu_timed_samples_its_older_wall_times_are_not_read():
     counts = pd.DataFrame({"group": ["g", "g"], "size": [10, 20], "pending": [2, 1]})
     est = estimate(samples, counts)
     assert est.sample_seconds == pytest.approx(2 * 10.0 + 40.0, rel=1e-12)
-    assert "CPU times (wall times for the 1 of 3 stored without one" in est.text(1)
+    assert ("CPU times (wall times for the 1 of the 3 read, at sizes with no CPU-timed "
+            "sample; 1 older wall times at CPU-timed sizes set aside)") in est.text(1)
     other = samples.assign(params_hash=["g", "g", "h", "h"])  # per group: h's wall time stays
     assert list(comparable_costs(other).index) == [0, 1, 2, 3]
 

@@ -143,7 +143,8 @@ class Estimate:
             return f"{self.pending} pending, no timed sample yet: no estimate"
         line = f"{self.pending} pending ≈ {_duration(self.sample_seconds)} of sample time"
         if workers:
-            line += f", about {_duration(self.wall_seconds(workers))} on {workers} workers"
+            line += (f", about {_duration(self.wall_seconds(workers))} on {workers} "
+                     f"worker{'s' if workers != 1 else ''}")
         p = ", ".join(f"{e:.2g}" for e in self.exponents) or f"{DEFAULT_EXPONENT:g} (assumed)"
         return (f"{line} (from the done samples' {self.basis}; larger sizes not yet timed "
                 f"charged as start-up + L^p, p = {p})")
@@ -165,7 +166,8 @@ def comparable_costs(samples: pd.DataFrame) -> pd.DataFrame:
     if "cpu_s" not in samples or samples.empty:
         return samples
     has_cpu = samples["cpu_s"].astype(float) > 0
-    any_cpu = has_cpu.groupby([samples["params_hash"], samples["size"]]).transform("any")
+    any_cpu = has_cpu.groupby([samples["params_hash"], samples["size"]],
+                              dropna=False).transform("any")
     return samples[has_cpu | ~any_cpu]
 
 
@@ -173,7 +175,7 @@ def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
     """The cost of the pending samples of ``counts`` (:meth:`Store.counts`) from the done
     ``samples`` (:meth:`Store.costs`: params_hash, size, wall_s and optionally cpu_s), read
     through :func:`comparable_costs`."""
-    samples = comparable_costs(samples)
+    stored, samples = samples, comparable_costs(samples)
     models = {}
     cost = sample_cost(samples) if len(samples) else pd.Series(dtype=float)
     for grp, g in samples.groupby("params_hash"):
@@ -197,19 +199,21 @@ def estimate(samples: pd.DataFrame, counts: pd.DataFrame) -> Estimate:
         longest = max(longest, cost)
     exponents = tuple(sorted({round(m.exponent, 2) for m in used.values() if m.fitted}))
     return Estimate(pending, total, longest, exponents, bool(used) or pending == 0,
-                    _basis(samples))
+                    _basis(samples, len(stored) - len(samples)))
 
 
-def _basis(samples: pd.DataFrame) -> str:
-    """'CPU times', 'wall times', or both with the count read from wall times."""
+def _basis(samples: pd.DataFrame, set_aside: int = 0) -> str:
+    """'CPU times', 'wall times', or both with the count read from wall times, of the samples
+    read; ``set_aside`` older wall times not read (:func:`comparable_costs`) are named too."""
     n = len(samples)
     n_cpu = int((samples["cpu_s"].astype(float) > 0).sum()) if "cpu_s" in samples else 0
+    aside = (f"; {set_aside} older wall times at CPU-timed sizes set aside" if set_aside else "")
     if n_cpu == 0:
         return "wall times"
     if n_cpu == n:
-        return "CPU times"
-    return (f"CPU times (wall times for the {n - n_cpu} of {n} stored without one, at sizes "
-            f"with no CPU-timed sample)")
+        return f"CPU times{' (' + aside[2:] + ')' if aside else ''}"
+    return (f"CPU times (wall times for the {n - n_cpu} of the {n} read, at sizes with no "
+            f"CPU-timed sample{aside})")
 
 
 def workers_of(executor: str | None) -> int | None:
