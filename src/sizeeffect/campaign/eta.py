@@ -207,13 +207,15 @@ def _basis(samples: pd.DataFrame, set_aside: int = 0) -> str:
     read; ``set_aside`` older wall times not read (:func:`comparable_costs`) are named too."""
     n = len(samples)
     n_cpu = int((samples["cpu_s"].astype(float) > 0).sum()) if "cpu_s" in samples else 0
-    aside = (f"; {set_aside} older wall times at CPU-timed sizes set aside" if set_aside else "")
     if n_cpu == 0:
         return "wall times"
-    if n_cpu == n:
-        return f"CPU times{' (' + aside[2:] + ')' if aside else ''}"
-    return (f"CPU times (wall times for the {n - n_cpu} of the {n} read, at sizes with no "
-            f"CPU-timed sample{aside})")
+    notes = []
+    if n_cpu < n:
+        notes.append(f"wall times for the {n - n_cpu} of the {n} read, at sizes with no "
+                     f"CPU-timed sample")
+    if set_aside:
+        notes.append(f"{set_aside} older wall times at CPU-timed sizes set aside")
+    return "CPU times" + (f" ({'; '.join(notes)})" if notes else "")
 
 
 def workers_of(executor: str | None) -> int | None:
