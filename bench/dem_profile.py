@@ -79,7 +79,7 @@ def main(argv=None):
     g, pairs, cell, ctrl, num, _, _ = sim.kernel_view()
     integrate._pack_static(g.s, g.v, g.omega, g.radius, g.packed, g.omega_half)
     csum = np.zeros(4)
-    sums = np.zeros(5)
+    sums = np.zeros(6)
     s_copy = g.s.copy()
 
     fl = integrate.flat_views(g, pairs)

@@ -37,7 +37,7 @@ import numpy as np
 from ..errors import InputError
 from .cell import CellControl
 from .contacts import ContactLaw
-from .integrate import Simulation, default_dt, integrate
+from .integrate import Simulation, default_dt, integrate, sync_pairs
 from .io import load_checkpoint, save_checkpoint
 from .measure import backbone, backbone_counts, coordination
 
@@ -130,7 +130,7 @@ def _test_rows(max_rows, max_steps, first_init, first_rebuild, g, pairs, cell, c
     stop code, steps done, rebuilds, max overlap of the last run].  Returns the Pairs.
     """
     n = g.s.shape[0]
-    sub = np.zeros(4)
+    sub = np.zeros(5)
     nrows = 0
     done_here = 0
     rebuilds = 0
@@ -142,7 +142,7 @@ def _test_rows(max_rows, max_steps, first_init, first_rebuild, g, pairs, cell, c
         if max_steps >= 0 and done_here >= max_steps:
             break
         pairs = integrate(spec.sample_steps, do_init, rebuild_now, g, pairs, cell, ctrl, num,
-                          sub)
+                          sub, False)
         do_init = False
         rebuild_now = False
         done = int(sub[1])
@@ -157,11 +157,13 @@ def _test_rows(max_rows, max_steps, first_init, first_rebuild, g, pairs, cell, c
         acc[1] += cell.stress[1, 1]
         acc[2] += 1.0
         if (int(clock[0]) - spec.step0) % spec.steps_per_row == 0:
+            sync_pairs(pairs)
             stop = record_row(rows[nrows], clock, acc, cell.lengths, pairs.i, pairs.j,
                               pairs.fn, n, spec, peak, peak[3] + nrows)
             nrows += 1
             if stop != 0 or nrows >= max_rows:
                 break
+    sync_pairs(pairs)
     peak[3] += nrows
     info[0] = status
     info[1] = nrows

@@ -175,10 +175,10 @@ def _contact_law(buf, lo, m, sqm, spring, fn_, ft_, rate0, rate1, kn, kt, two_ze
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
-def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+def _pair_chunk(lo, hi, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                 spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
                 dt_spring, scatter, force, torque_sum):
-    """Pairs of chunk ``c`` (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
+    """Pairs ``lo..hi-1``, one chunk (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
     ``buf``: CHUNK_BUFFERS * BUFFER_STRIDE floats of work space, the buffers at the offsets
     ``B_*``) in three passes: the grains' data of each pair into contiguous buffers
     (indexed loads), the contact law on the block (:func:`_contact_law`, vectorised), then
@@ -187,8 +187,6 @@ def _pair_chunk(c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, 
     sums equal those over contacts only).  ``scatter``: the write-back also adds each pair's
     force to its two grains (see :func:`pair_forces_flat`; ``force`` flat 2N, ``torque_sum``
     N).  Returns (largest overlap, sum f_x l_x, f_x l_y, f_y l_x, f_y l_y)."""
-    lo = c * PAIR_CHUNK
-    hi = min(pair_i.shape[0], lo + PAIR_CHUNK)
     m = hi - lo
     base = U(lo)
     mu_ = U(m)
@@ -251,8 +249,9 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
                           inv_kt, mu, dt_spring, chunk_max, chunk_sum):
     for c in nb.prange(nchunk):
         buf = np.empty(CHUNK_BUFFERS * BUFFER_STRIDE)
+        lo = c * PAIR_CHUNK
         omax, cxx, cxy, cyx, cyy = _pair_chunk(
-            c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm, spring,
+            lo, min(pair_i.shape[0], lo + PAIR_CHUNK), buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm, spring,
             pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring, False,
             pair_f, pair_fn)
         chunk_max[c] = omax
@@ -265,9 +264,14 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
 @nb.njit(cache=True, fastmath=False, error_model="numpy")
 def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                      spring, pair_f, pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum,
-                     serial, force, torque_sum, buf):
+                     serial, force, torque_sum, buf, chunk_start):
     """:func:`pair_forces` on flat (C-order raveled) ``pk`` (8N), ``pair_shift`` and
     ``pair_f`` (2P): what the compiled step loop calls, with views made once per run.
+
+    ``chunk_start`` (serial only): empty for the chunks of PAIR_CHUNK pairs, or the bounds
+    of the chunks of a compacted list (:mod:`.active`): chunk c is pairs
+    ``chunk_start[c]..chunk_start[c+1]-1``, those of the full list's chunk c that may touch,
+    so that the chunks' sums are those of the full list.
 
     When ``serial`` it also sums the forces on the grains: ``force`` (flat 2N) <- sum over
     the pairs of each grain of +f (as j) and -f (as i), ``torque_sum`` (N) <- sum of f_t, each
@@ -289,9 +293,18 @@ def pair_forces_flat(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pai
     if serial:
         force[:] = 0.0
         torque_sum[:] = 0.0
+        compact = chunk_start.shape[0] > 0
+        if compact:
+            nchunk = chunk_start.shape[0] - 1
         for c in range(nchunk):
+            if compact:
+                lo = chunk_start[c]
+                hi = chunk_start[c + 1]
+            else:
+                lo = c * PAIR_CHUNK
+                hi = min(npair, lo + PAIR_CHUNK)
             m, cxx, cxy, cyx, cyy = _pair_chunk(
-                c, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
+                lo, hi, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm,
                 spring, pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu,
                 dt_spring, True, force, torque_sum)
             contact_sum[0] += cxx
@@ -332,4 +345,4 @@ def pair_forces(pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm
                             pair_shift.reshape(-1), pair_sqm, spring, pair_f.reshape(-1),
                             pair_fn, pair_ft, kn, kt, zeta, mu, dt_spring, contact_sum, serial,
                             np.zeros(2 * pk.shape[0]), np.zeros(pk.shape[0]),
-                            np.empty(CHUNK_BUFFERS * BUFFER_STRIDE))
+                            np.empty(CHUNK_BUFFERS * BUFFER_STRIDE), np.zeros(0, np.int64))

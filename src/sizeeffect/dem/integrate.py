@@ -6,8 +6,9 @@ One step n -> n+1 (all inside one numba loop, three parallel passes):
    a strain-rate axis r = -rate; L <- L (1 + r dt);
 2. drift: v_half = v + dt F/(2m), s <- s + dt v_half / L (the grains follow the affine
    motion through the reduced coordinates), omega likewise;
-3. neighbour list rebuilt if the displacement bound exceeds the skin (:mod:`.neighbors`);
-4. pair forces (:func:`.contacts.pair_forces`);
+3. neighbour list rebuilt if the displacement bound exceeds the skin (:mod:`.neighbors`), and
+   on one thread its active sub-list refreshed likewise (:mod:`.active`);
+4. pair forces (:func:`.contacts.pair_forces`; on one thread of the active sub-list only);
 5. gather: per-particle sums in a fixed order (on one thread the pair kernel scatters them in
    that order instead), v = v_half + dt F/(2m), stress at n+1 — fused with the drift (2.) of
    the next step, whose cell update (1.) only needs the stress at n.
@@ -28,6 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from .cell import STRESS, CellControl
+from .active import ACTIVE_MARGIN, make_active, needs_refresh, no_active, sync_active
 from .contacts import (BUFFER_STRIDE, CHUNK_BUFFERS, PK_R, PK_RWH, PK_SX, PK_SY, PK_VHX,
                        PK_VHY, PK_VPX, PK_VPY, U, U1, U2, U8, ContactLaw, pair_forces_flat,
                        pair_sqrt_mass)
@@ -61,25 +63,29 @@ OK, BLOWUP_NAN, BLOWUP_OVERLAP, BLOWUP_CELL = 0, 1, 2, 3
 #: see :func:`.contacts.pack_particles`; ``omega_half``: half-step angular velocity)
 Grains = namedtuple("Grains", ["s", "v", "omega", "force", "torque", "radius", "mass",
                                "inertia", "inv_mass", "inv_inertia", "packed", "omega_half"])
-#: the contact list's arrays (:class:`.neighbors.ContactList`); a rebuild returns a new one
+#: the contact list's arrays (:class:`.neighbors.ContactList`) and its active sub-list
+#: (:class:`.active.Active`, one thread only); a rebuild returns a new one
 Pairs = namedtuple("Pairs", ["i", "j", "shift", "sqrt_mass", "spring", "f", "fn", "ft",
-                             "row_start", "j_start", "j_pair", "ref_s", "ref_lengths"])
+                             "row_start", "j_start", "j_pair", "ref_s", "ref_lengths",
+                             "active"])
 #: the cell: lengths (Lx, Ly), strain rates, stress of this and the previous step
 Cell = namedtuple("Cell", ["lengths", "rate", "stress", "stress_prev"])
 #: the cell control per axis (:meth:`.cell.CellControl.arrays`)
 Control = namedtuple("Control", ["kind", "value", "mass", "max_rate"])
-#: contact law and numerics (floats): k_n, k_t, zeta, mu, dt, skin, overlap limit
-#: and ``serial`` (one thread: the chunks run without a parallel launch, the same bits)
+#: contact law and numerics (floats): k_n, k_t, zeta, mu, dt, skin, overlap limit,
+#: ``serial`` (one thread: the chunks run without a parallel launch, the same bits) and the
+#: margin of the active sub-list (:mod:`.active`, one thread only; 0: off; the same bits)
 Numerics = namedtuple("Numerics", ["kn", "kt", "zeta", "mu", "dt", "skin", "overlap_limit",
-                                   "serial"])
+                                   "serial", "active_margin"])
 #: flat (raveled, C order) views of the 2-D arrays the kernels index: grains' s, v, force,
 #: packed (8 a grain) and the pairs' ref_s, shift, f (2 a row); made once per run and after
 #: each rebuild (:func:`flat_views`), so each kernel indexes with constant strides
 Flat = namedtuple("Flat", ["s", "v", "force", "packed", "ref_s", "shift", "f"])
 #: work space of the step, allocated once per :func:`integrate` call (a step allocates
 #: nothing): the serial pair kernel's chunk buffers, the per-chunk sums of the gather
-#: (chunks of PARTICLE_CHUNK grains, 5 a chunk) and its displacement buffer
-Work = namedtuple("Work", ["pair_buf", "acc", "d2"])
+#: (chunks of PARTICLE_CHUNK grains, 6 a chunk), its displacement buffer and an empty
+#: chunk-bounds array (the full list's chunks, :func:`.contacts.pair_forces_flat`)
+Work = namedtuple("Work", ["pair_buf", "acc", "d2", "no_chunks"])
 
 
 class BlowUpError(InputError):
@@ -97,11 +103,13 @@ class BlowUpError(InputError):
 
 @dataclass
 class RunStats:
-    """What one call to :meth:`Simulation.run` did."""
+    """What one call to :meth:`Simulation.run` did (``refreshes``: of the active sub-list,
+    :mod:`.active`)."""
 
     steps: int
     rebuilds: int
     wall_s: float
+    refreshes: int = 0
 
 
 @nb.njit(cache=True, inline="always")
@@ -136,49 +144,64 @@ def _drift_one(i, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh,
 
 
 @nb.njit(cache=True, inline="always")
+def _moved2(i, s, h00, h11, ref_a):
+    """|h (s_i - s_a)|^2 (unsigned i; s, ref_a flat): the displacement since the active
+    sub-list was made."""
+    i2 = i * U2
+    ax = h00 * (s[i2] - ref_a[i2])
+    ay = h11 * (s[i2 + U1] - ref_a[i2 + U1])
+    return ax * ax + ay * ay
+
+
+@nb.njit(cache=True, inline="always")
 def _drift_chunk(c, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh, h00, h11,
-                 half, dt, ref_s):
+                 half, dt, ref_s, ref_a):
     n = w.shape[0]
     m2 = 0.0
+    m2a = 0.0
     i = U(c * PARTICLE_CHUNK)
     end = U(min(n, (c + 1) * PARTICLE_CHUNK))
     while i < end:
         d2 = _drift_one(i, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh,
                         h00, h11, half, dt, ref_s)
+        d2a = _moved2(i, s, h00, h11, ref_a)
         if d2 > m2:
             m2 = d2
+        if d2a > m2a:
+            m2a = d2a
         i += U1
-    return m2
+    return m2, m2a
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def _drift_parallel(nchunk, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh, h00,
-                    h11, half, dt, ref_s, cmax):
+                    h11, half, dt, ref_s, ref_a, cmax):
     for c in nb.prange(nchunk):
-        cmax[c] = _drift_chunk(c, s, v, w, force, torque, inv_mass, inv_inertia, radius, pk, wh,
-                               h00, h11, half, dt, ref_s)
+        cmax[c, 0], cmax[c, 1] = _drift_chunk(c, s, v, w, force, torque, inv_mass, inv_inertia,
+                                              radius, pk, wh, h00, h11, half, dt, ref_s, ref_a)
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _drift(g, fl, h00, h11, dt, serial):
+def _drift(g, fl, ref_a, h00, h11, dt, serial):
     """Half kick and drift of every grain; fills the packed array (half-step and predicted
     full-step velocities, see :func:`.contacts.pack_particles`) and ``omega_half``.
-    Returns max |h (s - s_ref)|^2.  ``fl``: the flat views (:data:`Flat`); ``serial``: no
-    parallel launch."""
+    Returns max |h (s - s_ref)|^2 and max |h (s - s_a)|^2 (``ref_a`` flat: the active
+    sub-list's reference).  ``fl``: the flat views (:data:`Flat`); ``serial``: no parallel
+    launch."""
     n = g.omega.shape[0]
     nchunk = (n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK
-    cmax = np.zeros(max(nchunk, 1))
+    cmax = np.zeros((max(nchunk, 1), 2))
     half = 0.5 * dt
     if serial:
         for c in range(nchunk):
-            cmax[c] = _drift_chunk(c, fl.s, fl.v, g.omega, fl.force, g.torque, g.inv_mass,
-                                   g.inv_inertia, g.radius, fl.packed, g.omega_half, h00, h11,
-                                   half, dt, fl.ref_s)
+            cmax[c, 0], cmax[c, 1] = _drift_chunk(
+                c, fl.s, fl.v, g.omega, fl.force, g.torque, g.inv_mass, g.inv_inertia,
+                g.radius, fl.packed, g.omega_half, h00, h11, half, dt, fl.ref_s, ref_a)
     else:
         _drift_parallel(nchunk, fl.s, fl.v, g.omega, fl.force, g.torque, g.inv_mass,
                         g.inv_inertia, g.radius, fl.packed, g.omega_half, h00, h11, half, dt,
-                        fl.ref_s, cmax)
-    return cmax.max()
+                        fl.ref_s, ref_a, cmax)
+    return cmax[:, 0].max(), cmax[:, 1].max()
 
 
 @nb.njit(cache=True)
@@ -221,8 +244,8 @@ def _kick_drift(lo, hi, v, w, pk, wh, force, torque, inv_mass, inv_inertia, radi
 @nb.njit(cache=True, inline="always")
 def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius, kick,
                   pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00, h11, dt,
-                  half, ref_s, d2_, summed):
-    """Grains of chunk ``c`` (see :func:`_gather`; v, pk, force, pair_f, s, ref_s flat;
+                  half, ref_s, ref_a, d2_, summed):
+    """Grains of chunk ``c`` (see :func:`_gather`; v, pk, force, pair_f, s, ref_s, ref_a flat;
     ``d2_``: PARTICLE_CHUNK floats of work space) in three passes: the force and torque sums
     (indexed loads), the kick and drift (:func:`_kick_drift`, vectorised), then the kinetic
     sums, the finiteness check and the largest displacement in grain order.  ``summed``: the
@@ -268,6 +291,7 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
     kyy = 0.0
     bad = 0.0
     m2 = 0.0
+    m2a = 0.0
     i = U(lo)
     q = U(0)
     while i < end:
@@ -284,6 +308,9 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
             d2 = d2_[q]
             if d2 > m2:
                 m2 = d2
+            d2a = _moved2(i, s, h00, h11, ref_a)
+            if d2a > m2a:
+                m2a = d2a
         i += U1
         q += U1
     acc[c, 0] = kxx
@@ -291,17 +318,18 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
     acc[c, 2] = kyy
     acc[c, 3] = bad
     acc[c, 4] = m2
+    acc[c, 5] = m2a
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def _gather_parallel(nchunk, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius,
                      kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00,
-                     h11, dt, half, ref_s):
+                     h11, dt, half, ref_s, ref_a):
     for c in nb.prange(nchunk):
         d2_ = np.empty(PARTICLE_CHUNK)
         _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, radius,
                       kick, pair_f, pair_ft, row_start, nbr_start, nbr_pair, acc, drift, s, h00,
-                      h11, dt, half, ref_s, d2_, False)
+                      h11, dt, half, ref_s, ref_a, d2_, False)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -312,7 +340,8 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial, work):
     Each grain sums its pairs in increasing partner order (pairs where it is j, then where it
     is i), so the result does not depend on when the list was built.
     sums[0:3] <- sum m v (x) v (xx, xy, yy); sums[3] <- 1 if a force or velocity is not
-    finite; sums[4] <- max |h (s - s_ref)|^2 after the drift.  ``fl``: the flat views
+    finite; sums[4] <- max |h (s - s_ref)|^2 and sums[5] <- max |h (s - s_a)|^2 after the
+    drift (s_a: the active sub-list's reference).  ``fl``: the flat views
     (:data:`Flat`) of ``g`` and ``pairs``; ``serial``: no parallel launch, and the pair
     kernel has summed the forces already (the same operations in the same order).
     """
@@ -320,19 +349,20 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial, work):
     nchunk = (n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK
     acc = work.acc
     half = 0.5 * dt
+    ref_a = pairs.active.ref_s
     if serial:
         d2_ = work.d2
         for c in range(nchunk):
             _gather_chunk(c, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque, g.mass,
                           g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
                           pairs.row_start, pairs.j_start, pairs.j_pair, acc, drift, fl.s, h00,
-                          h11, dt, half, fl.ref_s, d2_, True)
+                          h11, dt, half, fl.ref_s, ref_a, d2_, True)
     else:
         _gather_parallel(nchunk, fl.v, g.omega, fl.packed, g.omega_half, fl.force, g.torque,
                          g.mass, g.inv_mass, g.inv_inertia, g.radius, kick, fl.f, pairs.ft,
                          pairs.row_start, pairs.j_start, pairs.j_pair, acc, drift, fl.s, h00,
-                         h11, dt, half, fl.ref_s, )
-    for k in range(5):
+                         h11, dt, half, fl.ref_s, ref_a)
+    for k in range(6):
         sums[k] = 0.0
     for c in range(nchunk):
         for k in range(3):
@@ -341,14 +371,16 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial, work):
             sums[3] = 1.0
         if acc[c, 4] > sums[4]:
             sums[4] = acc[c, 4]
+        if acc[c, 5] > sums[5]:
+            sums[5] = acc[c, 5]
 
 
 @nb.njit(cache=True)
 def new_work(n):
     """The :data:`Work` space of a step of ``n`` grains."""
     return Work(np.empty(CHUNK_BUFFERS * BUFFER_STRIDE),
-                np.zeros((max((n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK, 1), 5)),
-                np.empty(PARTICLE_CHUNK))
+                np.zeros((max((n + PARTICLE_CHUNK - 1) // PARTICLE_CHUNK, 1), 6)),
+                np.empty(PARTICLE_CHUNK), np.zeros(0, np.int64))
 
 
 @nb.njit(cache=True)
@@ -376,7 +408,8 @@ def _wrap(s):
 @nb.njit(cache=True)
 def _rebuild(g, pairs, lengths, skin):
     """Wrap positions, rebuild the list, carry the springs over, reset the reference; the
-    new :data:`Pairs` (forces zero until the next evaluation)."""
+    new :data:`Pairs` (forces zero until the next evaluation; the active sub-list marked
+    unused: sync it first)."""
     n = g.s.shape[0]
     _wrap(g.s)
     ni, nj, nsh = build_pairs(g.s, g.radius, lengths[0], lengths[1], skin)
@@ -386,9 +419,26 @@ def _rebuild(g, pairs, lengths, skin):
     pairs.ref_lengths[0] = lengths[0]
     pairs.ref_lengths[1] = lengths[1]
     npair = ni.shape[0]
+    pairs.active.valid[0] = 0
     return Pairs(ni, nj, nsh, pair_sqrt_mass(g.mass, ni, nj), new_spring, np.zeros((npair, 2)),
                  np.zeros(npair), np.zeros(npair), row_start, j_start, j_pair, pairs.ref_s,
-                 pairs.ref_lengths)
+                 pairs.ref_lengths, pairs.active)
+
+
+@nb.njit(cache=True)
+def sync_pairs(pairs):
+    """The active sub-list's springs and forces into the full list (if it is in use)."""
+    act = pairs.active
+    if act.valid[0] != 0:
+        sync_active(act, pairs.spring, pairs.f.reshape(-1), pairs.fn, pairs.ft)
+
+
+@nb.njit(cache=True)
+def _with_active(pairs, act):
+    """``pairs`` with the active sub-list ``act``."""
+    return Pairs(pairs.i, pairs.j, pairs.shift, pairs.sqrt_mass, pairs.spring, pairs.f,
+                 pairs.fn, pairs.ft, pairs.row_start, pairs.j_start, pairs.j_pair, pairs.ref_s,
+                 pairs.ref_lengths, act)
 
 
 @nb.njit(cache=True)
@@ -410,21 +460,33 @@ def _cell_update(hdiag, rate, stress_in, ctrl_kind, ctrl_value, ctrl_mass, ctrl_
 
 @nb.njit(cache=True)
 def _forces(g, fl, pairs, cell, num, dt_spring, csum, work):
-    """Pair forces of the current packed grains; returns the largest overlap."""
+    """Pair forces of the current packed grains (on one thread, of the active sub-list when
+    it is in use); returns the largest overlap."""
+    act = pairs.active
+    if num.serial and act.valid[0] != 0:
+        return pair_forces_flat(fl.packed, cell.lengths[0], cell.lengths[1], cell.rate[0],
+                                cell.rate[1], act.i, act.j, act.shift, act.sqrt_mass,
+                                act.spring, act.f, act.fn, act.ft, num.kn, num.kt, num.zeta,
+                                num.mu, dt_spring, csum, True, fl.force, g.torque,
+                                work.pair_buf, act.chunk_start)
     return pair_forces_flat(fl.packed, cell.lengths[0], cell.lengths[1], cell.rate[0],
                             cell.rate[1], pairs.i, pairs.j, fl.shift, pairs.sqrt_mass,
                             pairs.spring, fl.f, pairs.fn, pairs.ft, num.kn, num.kt, num.zeta,
                             num.mu, dt_spring, csum, num.serial, fl.force, g.torque,
-                            work.pair_buf)
+                            work.pair_buf, work.no_chunks)
 
 
 @nb.njit(cache=True)
-def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
+def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info, synced=True):
     """Advance ``nsteps`` steps in place (one call of :meth:`Simulation.run`).
 
     ``do_init``: evaluate the forces of the current state first; ``rebuild_now``: rebuild the
-    list first.  info <- [status, steps done, rebuilds, max overlap].  Returns the
-    (possibly rebuilt) :data:`Pairs`.
+    list first.  info <- [status, steps done, rebuilds, max overlap, refreshes of the active
+    sub-list].  Returns the
+    (possibly rebuilt) :data:`Pairs`, its active sub-list kept for the next call.
+    ``synced``: the full list's springs and forces are current on return; else the caller
+    calls :func:`sync_pairs` before it reads them (a loop of short calls, see
+    :func:`.biaxial._test_rows`).
     """
     n = g.s.shape[0]
     dt = num.dt
@@ -432,19 +494,24 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
     hdiag = cell.lengths
     rate = cell.rate
     cut = 2.0 * g.radius.max() + skin
-    sums = np.zeros(5)
+    sums = np.zeros(6)
     csum = np.zeros(4)
     work = new_work(n)
     rebuilds = 0
+    refreshes = 0
     status = 0
     done = 0
     omax = 0.0
     d2 = 0.0
+    d2a = 0.0
     if rebuild_now:
+        sync_pairs(pairs)
         pairs = _rebuild(g, pairs, hdiag, skin)
         rebuilds += 1
     fl = flat_views(g, pairs)
     if do_init:
+        sync_pairs(pairs)                           # a first evaluation: the whole list
+        pairs.active.valid[0] = 0
         _pack_static(g.s, g.v, g.omega, g.radius, g.packed, g.omega_half)
         omax = _forces(g, fl, pairs, cell, num, 0.0, csum, work)
         _gather(g, fl, pairs, 0.0, False, hdiag[0], hdiag[1], dt, sums, num.serial, work)
@@ -458,8 +525,9 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
                             ctrl.max_rate, dt, cut):
             status = 3
         else:
-            d2 = _drift(g, fl, hdiag[0], hdiag[1], dt, num.serial)
+            d2, d2a = _drift(g, fl, pairs.active.ref_s, hdiag[0], hdiag[1], dt, num.serial)
     pk = g.packed
+    pk_flat = fl.packed
     for step in range(nsteps):
         if status != 0:
             break
@@ -470,12 +538,21 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
         ref_h = pairs.ref_lengths
         eps = max(abs(hdiag[0] / ref_h[0] - 1.0), abs(hdiag[1] / ref_h[1] - 1.0))
         if 2.0 * math.sqrt(d2) + eps * cut > skin:
+            sync_pairs(pairs)
             pairs = _rebuild(g, pairs, hdiag, skin)
             fl = flat_views(g, pairs)
             for i in range(n):                 # positions were wrapped
                 pk[i, PK_SX] = g.s[i, 0]
                 pk[i, PK_SY] = g.s[i, 1]
             rebuilds += 1
+        # its active sub-list (one thread)
+        if num.serial and num.active_margin > 0.0 and needs_refresh(
+                pairs.active, d2a, hdiag[0], hdiag[1], num.active_margin, cut):
+            sync_pairs(pairs)
+            pairs = _with_active(pairs, make_active(
+                pk_flat, fl.s, hdiag[0], hdiag[1], pairs.i, pairs.j, fl.shift, pairs.sqrt_mass,
+                pairs.spring, fl.f, pairs.fn, pairs.ft, num.active_margin, cut))
+            refreshes += 1
         # pair forces
         hx = hdiag[0]
         hy = hdiag[1]
@@ -490,6 +567,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
         cell.stress_prev[:, :] = cell.stress
         _gather(g, fl, pairs, 0.5 * dt, more, hdiag[0], hdiag[1], dt, sums, num.serial, work)
         d2 = sums[4]
+        d2a = sums[5]
         _set_stress(cell.stress, csum, sums, hx * hy)
         done += 1
         if status == 3:
@@ -498,10 +576,13 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info):
             status = 1
         elif omax > num.overlap_limit:
             status = 2
+    if synced:
+        sync_pairs(pairs)
     info[0] = status
     info[1] = done
     info[2] = rebuilds
     info[3] = omax
+    info[4] = refreshes
     return pairs
 
 
@@ -553,6 +634,7 @@ class Simulation:
         if not (math.isfinite(skin) and skin > 0):
             raise InputError(f"Simulation: skin must be > 0, got {skin!r}")
         self.skin = float(skin)
+        self.active_margin = ACTIVE_MARGIN
         if threads is not None and not (isinstance(threads, int) and threads >= 1):
             raise InputError(f"Simulation: threads must be a positive integer, got {threads!r}")
         self.threads = threads
@@ -563,6 +645,7 @@ class Simulation:
         sim = Simulation(self.state.copy(), self._law, self.control, dt=self.dt,
                          skin=self.skin, threads=self.threads, backend=self.backend)
         sim.gpu_threads = self.gpu_threads
+        sim.active_margin = self.active_margin
         return sim
 
     def _thread_count(self) -> int:
@@ -589,6 +672,19 @@ class Simulation:
             from .gpu import require
             require()
         self._backend = name
+
+    @property
+    def active_margin(self) -> float:
+        """Gap (D_max) beyond which the one-thread pair kernel leaves a pair out until the
+        grains have moved (:mod:`.active`); 0: evaluate every pair.  The same bits either
+        way: only a speed choice."""
+        return self._active_margin
+
+    @active_margin.setter
+    def active_margin(self, value: float):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise InputError(f"Simulation: active_margin must be a number >= 0, got {value!r}")
+        self._active_margin = float(value)
 
     @property
     def law(self) -> ContactLaw:
@@ -631,12 +727,13 @@ class Simulation:
         g = Grains(st.s, st.v, st.omega, st.force, st.torque, st.radius, st.mass, st.inertia,
                    1.0 / st.mass, 1.0 / st.inertia, np.empty((st.n, 8)), np.empty(st.n))
         pairs = Pairs(c.i, c.j, c.shift, c.sqrt_mass, c.spring, c.f, c.fn, c.ft, c.row_start,
-                      c.j_start, c.j_pair, c.ref_s, np.array([c.ref_h[0, 0], c.ref_h[1, 1]]))
+                      c.j_start, c.j_pair, c.ref_s, np.array([c.ref_h[0, 0], c.ref_h[1, 1]]),
+                      no_active(st.n))
         cell = Cell(np.array([st.h[0, 0], st.h[1, 1]]), st.rate, st.stress, st.stress_prev)
         law = self._law
         num = Numerics(float(law.k_n), law.kt, float(law.zeta), float(law.mu), self.dt,
                        self.skin, OVERLAP_LIMIT * 2.0 * st.radius.min(),
-                       self._thread_count() == 1)
+                       self._thread_count() == 1, self.active_margin)
         return g, pairs, cell, Control(*self.control.arrays()), num, not st.forces_valid, \
             not c.valid
 
@@ -667,7 +764,7 @@ class Simulation:
             from .gpu.runner import run_simulation
             return run_simulation(self, nsteps)
         g, pairs, cell, ctrl, num, do_init, rebuild_now = self.kernel_view()
-        info = np.zeros(4)
+        info = np.zeros(5)
         t0 = _time.perf_counter()
         with self.threads_set():
             pairs = integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info)
@@ -675,7 +772,8 @@ class Simulation:
         done = int(info[1])
         self.absorb(pairs, cell, done)
         self.finish(int(info[0]), info[3])
-        return RunStats(steps=done, rebuilds=int(info[2]), wall_s=wall)
+        return RunStats(steps=done, rebuilds=int(info[2]), wall_s=wall,
+                        refreshes=int(info[4]))
 
     def finish(self, status: int, omax: float) -> None:
         """Mark the forces valid after a compiled run, or raise its blow-up."""
