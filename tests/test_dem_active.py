@@ -98,7 +98,7 @@ def test_a_gas_in_short_runs_gives_the_same_bits_and_refreshes_often():
     assert whole.state.contacts.spring.any()                # frictional contacts were made
 
 
-@pytest.mark.parametrize("bad", [-0.1, float("nan"), "0.01", None])
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), "0.01", None, True, 1e-12])
 def test_bad_margin_is_an_input_error(lc2, bad):
     with pytest.raises(InputError, match="active_margin"):
         lc2[0].copy().active_margin = bad

@@ -78,7 +78,8 @@ out = []
 for threads in (1, 2):
     sim = _packing(n_side=32)          # 1024 grains: several particle and pair chunks
     sim.threads = threads
-    sim.run(1500)
+    stats = sim.run(1500)
+    assert (stats.refreshes > 0) == (threads == 1)   # one thread: the active sub-list
     st = sim.state
     out.append(np.concatenate([st.s.ravel(), st.v.ravel(), st.omega, st.contacts.spring, st.h.ravel()]))
     assert st.contacts.i.size > 2048 and st.n > 512
@@ -87,7 +88,8 @@ print("same" if np.array_equal(out[0], out[1]) else "differ")
 
 
 def test_same_result_for_any_thread_count():
-    """One and two threads give the same bits (fixed chunks, fixed summation order)."""
+    """One and two threads give the same bits (fixed chunks, fixed summation order; one
+    thread evaluates the active sub-list, two the whole list)."""
     import os
     import subprocess
     import sys

@@ -38,6 +38,9 @@ from .neighbors import INDEX
 #: when the relative-motion bound reaches half of it.  Larger: fewer refreshes, more pairs
 #: evaluated; 0.001-0.005 are equally fast (docs/PERFORMANCE.md, issue 14, "active sub-list")
 ACTIVE_MARGIN = 0.0025
+#: smallest margin accepted: half of it must stay far above the round-off of the gaps and
+#: displacements (~1e-14 D_max in a cell of a few hundred D_max)
+MIN_ACTIVE_MARGIN = 1e-9
 
 #: the compacted list: ``valid`` (1: in use), ``idx`` its pairs' indices in the full list
 #: (increasing), ``chunk_start`` the bounds of the full list's chunks in it (see

@@ -251,9 +251,9 @@ def _pair_chunks_parallel(nchunk, pk, h00, h11, rate0, rate1, pair_i, pair_j, pa
         buf = np.empty(CHUNK_BUFFERS * BUFFER_STRIDE)
         lo = c * PAIR_CHUNK
         omax, cxx, cxy, cyx, cyy = _pair_chunk(
-            lo, min(pair_i.shape[0], lo + PAIR_CHUNK), buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_shift, pair_sqm, spring,
-            pair_f, pair_fn, pair_ft, kn, kt, two_zeta_sqrt_kn, inv_kt, mu, dt_spring, False,
-            pair_f, pair_fn)
+            lo, min(pair_i.shape[0], lo + PAIR_CHUNK), buf, pk, h00, h11, rate0, rate1, pair_i,
+            pair_j, pair_shift, pair_sqm, spring, pair_f, pair_fn, pair_ft, kn, kt,
+            two_zeta_sqrt_kn, inv_kt, mu, dt_spring, False, pair_f, pair_fn)
         chunk_max[c] = omax
         chunk_sum[c, 0] = cxx
         chunk_sum[c, 1] = cxy

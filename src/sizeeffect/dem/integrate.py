@@ -29,7 +29,8 @@ import numpy as np
 
 from ..errors import InputError
 from .cell import STRESS, CellControl
-from .active import ACTIVE_MARGIN, make_active, needs_refresh, no_active, sync_active
+from .active import (ACTIVE_MARGIN, MIN_ACTIVE_MARGIN, make_active, needs_refresh, no_active,
+                     sync_active)
 from .contacts import (BUFFER_STRIDE, CHUNK_BUFFERS, PK_R, PK_RWH, PK_SX, PK_SY, PK_VHX,
                        PK_VHY, PK_VPX, PK_VPY, U, U1, U2, U8, ContactLaw, pair_forces_flat,
                        pair_sqrt_mass)
@@ -504,6 +505,9 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info, syn
     omax = 0.0
     d2 = 0.0
     d2a = 0.0
+    if not (num.serial and num.active_margin > 0.0):
+        sync_pairs(pairs)                      # a sub-list of an earlier call: not used here
+        pairs.active.valid[0] = 0
     if rebuild_now:
         sync_pairs(pairs)
         pairs = _rebuild(g, pairs, hdiag, skin)
@@ -682,8 +686,10 @@ class Simulation:
 
     @active_margin.setter
     def active_margin(self, value: float):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-            raise InputError(f"Simulation: active_margin must be a number >= 0, got {value!r}")
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                and math.isfinite(value) and (value == 0 or value >= MIN_ACTIVE_MARGIN)):
+            raise InputError(f"Simulation: active_margin must be 0 (off) or a number >= "
+                             f"{MIN_ACTIVE_MARGIN:g} (D_max), got {value!r}")
         self._active_margin = float(value)
 
     @property
