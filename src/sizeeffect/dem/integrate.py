@@ -309,9 +309,10 @@ def _gather_chunk(c, v, w, pk, wh, force, torque, mass, inv_mass, inv_inertia, r
             d2 = d2_[q]
             if d2 > m2:
                 m2 = d2
-            d2a = _moved2(i, s, h00, h11, ref_a)
-            if d2a > m2a:
-                m2a = d2a
+            if summed:                         # one thread: the active sub-list's bound
+                d2a = _moved2(i, s, h00, h11, ref_a)
+                if d2a > m2a:
+                    m2a = d2a
         i += U1
         q += U1
     acc[c, 0] = kxx
@@ -341,8 +342,8 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial, work):
     Each grain sums its pairs in increasing partner order (pairs where it is j, then where it
     is i), so the result does not depend on when the list was built.
     sums[0:3] <- sum m v (x) v (xx, xy, yy); sums[3] <- 1 if a force or velocity is not
-    finite; sums[4] <- max |h (s - s_ref)|^2 and sums[5] <- max |h (s - s_a)|^2 after the
-    drift (s_a: the active sub-list's reference).  ``fl``: the flat views
+    finite; sums[4] <- max |h (s - s_ref)|^2 and, on one thread, sums[5] <- max
+    |h (s - s_a)|^2 after the drift (s_a: the active sub-list's reference; 0 otherwise).  ``fl``: the flat views
     (:data:`Flat`) of ``g`` and ``pairs``; ``serial``: no parallel launch, and the pair
     kernel has summed the forces already (the same operations in the same order).
     """
