@@ -129,11 +129,20 @@ def sync_active(act, spring, f, fn, ft):
         ft[p] = act.ft[a]
 
 
+@nb.njit(cache=True, inline="always")
+def motion_bound(d2, h00, h11, ref_lengths, cut):
+    """Bound on how much closer two grains within ``cut`` may have come since a reference:
+    2 max_i |h (s_i - s_i^ref)| + max_a |L_a / L_a^ref - 1| cut, ``d2`` the max of the squared
+    displacements.  The Verlet list is rebuilt when it exceeds the skin, the sub-list made
+    anew when it exceeds half the margin."""
+    eps = max(abs(h00 / ref_lengths[0] - 1.0), abs(h11 / ref_lengths[1] - 1.0))
+    return 2.0 * math.sqrt(d2) + eps * cut
+
+
 @nb.njit(cache=True)
 def needs_refresh(act, d2a, h00, h11, margin, cut):
-    """True if ``act`` is unused or its relative-motion bound (module docstring) exceeds half
-    the margin; ``d2a`` = max |h (s - s^a)|^2."""
+    """True if ``act`` is unused or its relative-motion bound exceeds half the margin;
+    ``d2a`` = max |h (s - s^a)|^2."""
     if act.valid[0] == 0:
         return True
-    eps = max(abs(h00 / act.ref_lengths[0] - 1.0), abs(h11 / act.ref_lengths[1] - 1.0))
-    return 2.0 * math.sqrt(d2a) + eps * cut > 0.5 * margin
+    return motion_bound(d2a, h00, h11, act.ref_lengths, cut) > 0.5 * margin

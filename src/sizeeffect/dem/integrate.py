@@ -29,8 +29,8 @@ import numpy as np
 
 from ..errors import InputError
 from .cell import STRESS, CellControl
-from .active import (ACTIVE_MARGIN, MIN_ACTIVE_MARGIN, make_active, needs_refresh, no_active,
-                     sync_active)
+from .active import (ACTIVE_MARGIN, MIN_ACTIVE_MARGIN, make_active, motion_bound, needs_refresh,
+                     no_active, sync_active)
 from .contacts import (BUFFER_STRIDE, CHUNK_BUFFERS, PK_R, PK_RWH, PK_SX, PK_SY, PK_VHX,
                        PK_VHY, PK_VPX, PK_VPY, U, U1, U2, U8, ContactLaw, pair_forces_flat,
                        pair_sqrt_mass)
@@ -343,7 +343,8 @@ def _gather(g, fl, pairs, kick, drift, h00, h11, dt, sums, serial, work):
     is i), so the result does not depend on when the list was built.
     sums[0:3] <- sum m v (x) v (xx, xy, yy); sums[3] <- 1 if a force or velocity is not
     finite; sums[4] <- max |h (s - s_ref)|^2 and, on one thread, sums[5] <- max
-    |h (s - s_a)|^2 after the drift (s_a: the active sub-list's reference; 0 otherwise).  ``fl``: the flat views
+    |h (s - s_a)|^2 after the drift (s_a: the active sub-list's reference; 0 otherwise).
+    ``fl``: the flat views
     (:data:`Flat`) of ``g`` and ``pairs``; ``serial``: no parallel launch, and the pair
     kernel has summed the forces already (the same operations in the same order).
     """
@@ -540,9 +541,7 @@ def integrate(nsteps, do_init, rebuild_now, g, pairs, cell, ctrl, num, info, syn
             status = 1
             break
         # neighbour list
-        ref_h = pairs.ref_lengths
-        eps = max(abs(hdiag[0] / ref_h[0] - 1.0), abs(hdiag[1] / ref_h[1] - 1.0))
-        if 2.0 * math.sqrt(d2) + eps * cut > skin:
+        if motion_bound(d2, hdiag[0], hdiag[1], pairs.ref_lengths, cut) > skin:
             sync_pairs(pairs)
             pairs = _rebuild(g, pairs, hdiag, skin)
             fl = flat_views(g, pairs)
