@@ -26,6 +26,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import InputError
+from .simd import gather_four_pairs
 
 #: pairs handled per parallel work item (fixed, so results do not depend on the thread count)
 PAIR_CHUNK = 1024
@@ -181,7 +182,8 @@ def _pair_chunk(lo, hi, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_sh
     """Pairs ``lo..hi-1``, one chunk (see :func:`pair_forces_flat`; pk, pair_shift and pair_f flat;
     ``buf``: CHUNK_BUFFERS * BUFFER_STRIDE floats of work space, the buffers at the offsets
     ``B_*``) in three passes: the grains' data of each pair into contiguous buffers
-    (indexed loads), the contact law on the block (:func:`_contact_law`, vectorised), then
+    (indexed loads; four pairs at a time in hand-written vector code,
+    :func:`.simd.gather_four_pairs`, the remainder in the scalar loop), the contact law on the block (:func:`_contact_law`, vectorised), then
     the forces written back and the chunk's largest overlap and stress sums in pair order
     (pairs out of contact add exact zeros: a sum that starts at +0 never becomes -0, so the
     sums equal those over contacts only).  ``scatter``: the write-back also adds each pair's
@@ -191,6 +193,11 @@ def _pair_chunk(lo, hi, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_sh
     base = U(lo)
     mu_ = U(m)
     q = U(0)
+    four = mu_ - mu_ % U(4)
+    while q < four:
+        gather_four_pairs(pk, pair_i, pair_j, pair_shift, buf, base + q, q, U(BUFFER_STRIDE),
+                          h00, h11)
+        q += U(4)
     while q < mu_:
         p = base + q
         i8 = U(pair_i[p]) * U8
