@@ -51,14 +51,16 @@ def test_gather_four_pairs_same_bits_as_scalar_code(dtype):
     }
     sentinel = 12345.678
     buf = np.full(CHUNK_BUFFERS * BUFFER_STRIDE, sentinel)
-    q0 = 8                                   # slots q0.. of the buffers, pairs 4..npair-1
-    for p in range(4, npair, 4):
-        _gather(pk.ravel(), pair_i, pair_j, shift.ravel(), buf, p, q0 + p - 4, h00, h11)
+    # pairs 1..npair-4 (blocks that start off a multiple of 4) into slots q0.. of the buffers
+    first, q0 = 1, 8
+    last = first + 4 * ((npair - first) // 4)
+    for p in range(first, last, 4):
+        _gather(pk.ravel(), pair_i, pair_j, shift.ravel(), buf, p, q0 + p - first, h00, h11)
     written = np.zeros(buf.shape, bool)
     for offset, values in want.items():
-        got = buf[offset + q0:offset + q0 + npair - 4]
-        assert np.array_equal(got.view(np.int64), values[4:].view(np.int64)), offset
-        written[offset + q0:offset + q0 + npair - 4] = True
+        got = buf[offset + q0:offset + q0 + last - first]
+        assert np.array_equal(got.view(np.int64), values[first:last].view(np.int64)), offset
+        written[offset + q0:offset + q0 + last - first] = True
     assert np.all(buf[~written] == sentinel)
 
 
@@ -83,7 +85,7 @@ def test_pair_kernel_blocks_equal_the_scalar_path(npair):
     list of its own (the scalar path only): forces, springs and sums, to the bit."""
     rng = np.random.default_rng(npair)
     pk, pair_i, pair_j = _random_pairs(rng, npair)
-    shift = np.zeros((npair, 2))
+    shift = rng.integers(-1, 2, (npair, 2)) * 0.01      # small image shifts, to stay in reach
     sqm = rng.uniform(0.05, 0.2, npair)
     spring0 = rng.standard_normal(npair) * 1e-3
     args = (1.3, 1.1, 1e-4, -2e-4)
@@ -108,3 +110,19 @@ def test_pair_kernel_blocks_equal_the_scalar_path(npair):
         want = np.concatenate([s[k].reshape(1, -1) for s in single])
         assert np.array_equal(got.view(np.int64), want.view(np.int64)), k
     assert whole[4] == max(s[4] for s in single)
+
+
+def test_pair_kernel_takes_integer_cell_lengths():
+    """h00, h11 given as Python ints are cast, as in the scalar code they replaced."""
+    rng = np.random.default_rng(3)
+    pk, pair_i, pair_j = _random_pairs(rng, 9)
+
+    def run(h):
+        f = np.zeros((9, 2))
+        pair_forces(pk, h, h, 0.0, 0.0, pair_i, pair_j, np.zeros((9, 2)), np.ones(9),
+                    np.zeros(9), f, np.zeros(9), np.zeros(9), 1000.0, 1000.0, 0.5, 0.5, 1e-3,
+                    np.zeros(4), serial=True)
+        return f
+
+    assert np.array_equal(run(1), run(1.0))
+    assert np.count_nonzero(run(1)) > 0

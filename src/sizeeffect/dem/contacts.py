@@ -183,7 +183,8 @@ def _pair_chunk(lo, hi, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_sh
     ``buf``: CHUNK_BUFFERS * BUFFER_STRIDE floats of work space, the buffers at the offsets
     ``B_*``) in three passes: the grains' data of each pair into contiguous buffers
     (indexed loads; four pairs at a time in hand-written vector code,
-    :func:`.simd.gather_four_pairs`, the remainder in the scalar loop), the contact law on the block (:func:`_contact_law`, vectorised), then
+    :func:`.simd.gather_four_pairs`, the remainder in the scalar loop), the contact law on
+    the block (:func:`_contact_law`, vectorised), then
     the forces written back and the chunk's largest overlap and stress sums in pair order
     (pairs out of contact add exact zeros: a sum that starts at +0 never becomes -0, so the
     sums equal those over contacts only).  ``scatter``: the write-back also adds each pair's

@@ -5,8 +5,10 @@ pass read a pair's two packed grain rows with 16 scalar loads and wrote its eigh
 eight scalar stores.  :func:`gather_four_pairs` reads each row with two 4-wide loads, forms
 the differences and sums in vector registers, transposes four pairs' terms and writes each
 buffer with one 4-wide store.  Every lane is the very IEEE operation of the scalar code, in
-the same order, so the results are the same bits (docs/PERFORMANCE.md, issue 14 "sixth
-pass"; ``tests/test_dem_simd.py``).
+the same order, so the results are the same bits for every input that is not NaN (an
+``i + j`` of two NaNs may keep the other NaN's payload: IEEE addition is commutative except
+for which NaN survives; a NaN in the state is a blow-up, which the engine reports)
+(docs/PERFORMANCE.md, issue 14 "sixth pass"; ``tests/test_dem_simd.py``).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ _I64 = ir.IntType(64)
 _V4 = ir.VectorType(ir.DoubleType(), 4)
 
 #: the packed row (:func:`.contacts.pack_particles`) this code assumes:
-#: s x, y; vh x, y | vp x, y; R; R w  (lanes 0-3 are j - i, lanes 4-5 j - i, 6-7 i + j)
+#: s x, y; vh x, y | vp x, y; R; R w  (lanes 0-3 and 4-5 give j - i, lanes 6-7 i + j)
 ROW_LAYOUT = ("sx", "sy", "vhx", "vhy", "vpx", "vpy", "r", "rwh")
 #: the work buffers it writes, in order, at ``q + k * stride``
 #: (:data:`.contacts.CHUNK_BUFFERS`' first eight)
@@ -56,17 +58,19 @@ def gather_four_pairs(typingctx, pk, pair_i, pair_j, pair_shift, buf, p, q, stri
     """First pass of the pair kernel for pairs ``p..p+3`` into buffer slots ``q..q+3``.
 
     ``pk``: flat packed rows (8 floats a grain, :data:`ROW_LAYOUT`); ``pair_i``, ``pair_j``:
-    grain indices (int32 or int64, >= 0); ``pair_shift``: flat (2P) periodic image shifts; ``h00``, ``h11``:
-    the cell's diagonal.  Writes, at ``buf[q + k * stride]`` for the k-th name of
+    grain indices (both int32 or both int64, >= 0); ``pair_shift``: flat (2P) periodic image
+    shifts; ``h00``, ``h11``: the cell's diagonal (cast to float64).  Writes, at ``buf[q + k * stride]`` for the k-th name of
     :data:`BUFFER_ORDER`: l = h (s_j - s_i + shift) (x, y), R_i + R_j, vp_j - vp_i, vh_j - vh_i,
-    R_i w_i + R_j w_j.  ``p``, ``q``, ``stride``: uint64.  No bounds check: the caller keeps
+    R_i w_i + R_j w_j.  ``p``, ``q``, ``stride``: cast to uint64.  No bounds check: the caller keeps
     every index in range."""
-    if not (_is_flat(pk, types.float64) and _is_flat(pair_i, pair_i.dtype)
-            and pair_i.dtype in (types.int32, types.int64) and pair_j == pair_i
-            and _is_flat(pair_shift, types.float64)
-            and _is_flat(buf, types.float64)):
+    indices = [a for a in (pair_i, pair_j) if isinstance(a, types.Array)]
+    if not (_is_flat(pk, types.float64) and _is_flat(pair_shift, types.float64)
+            and _is_flat(buf, types.float64) and len(indices) == 2
+            and pair_i.dtype in (types.int32, types.int64)
+            and all(_is_flat(a, pair_i.dtype) for a in indices)):
         return None
-    sig = types.none(pk, pair_i, pair_j, pair_shift, buf, p, q, stride, h00, h11)
+    sig = types.none(pk, pair_i, pair_j, pair_shift, buf, types.uint64, types.uint64,
+                     types.uint64, types.float64, types.float64)
 
     def codegen(context, builder, signature, args):
         pkd, pid, pjd, shd, bufd = (
@@ -94,7 +98,7 @@ def gather_four_pairs(typingctx, pk, pair_i, pair_j, pair_shift, buf, p, q, stri
             i_hi = load4(pkd, builder.add(i8, const(4)))
             j_hi = load4(pkd, builder.add(j8, const(4)))
             lo.append(builder.fsub(load4(pkd, j8), load4(pkd, i8)))
-            hi.append(builder.shuffle_vector(builder.fsub(j_hi, i_hi), builder.fadd(j_hi, i_hi),
+            hi.append(builder.shuffle_vector(builder.fsub(j_hi, i_hi), builder.fadd(i_hi, j_hi),
                                              _mask(0, 1, 6, 7)))
         dsx, dsy, dvhx, dvhy = _transpose(builder, lo)
         dvpx, dvpy, rsum, rw = _transpose(builder, hi)
