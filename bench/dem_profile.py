@@ -2,7 +2,8 @@
 
 On the standard dense packing of ``bench/dem_throughput.py`` (N = 4096, or ``--tile k`` for
 k^2 N grains) under the throughput run's slow axial compression with mu = 1: the whole step
-(``Simulation.run``), the pair kernel (:func:`.contacts.pair_forces`), the per-grain gather
+(``Simulation.run``), the pair kernel (:func:`.contacts.pair_forces`; on the whole list and on
+the active sub-list a one-thread run evaluates, :mod:`.active`), the per-grain gather
 fused with the next drift (``integrate._gather``), the cell update, and the pieces of a
 neighbour-list rebuild (cell-list search, spring transfer, per-grain index) with how often
 the run rebuilt.  One thread, CPU time of this process (robust to other load), the fastest
@@ -27,7 +28,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 import dem_throughput as tp  # noqa: E402
 
 from sizeeffect import dem  # noqa: E402
-from sizeeffect.dem import contacts, integrate, neighbors  # noqa: E402
+from sizeeffect.dem import active, contacts, integrate, neighbors  # noqa: E402
 
 
 def per_particle(fn, n, reps, rounds):
@@ -89,6 +90,15 @@ def main(argv=None):
     def pair_kernel():
         integrate._forces(g, fl, pairs, cell, num, num.dt, csum, work)
 
+    # the active sub-list of the state as it is (what a one-thread run evaluates)
+    sub = integrate._with_active(pairs, active.make_active(
+        fl.packed, fl.s, cell.lengths[0], cell.lengths[1], pairs.i, pairs.j, fl.shift,
+        pairs.sqrt_mass, pairs.spring.copy(), fl.f.copy(), pairs.fn.copy(), pairs.ft.copy(),
+        sim.active_margin, 2.0 * g.radius.max() + num.skin))
+
+    def pair_kernel_active():
+        integrate._forces(g, fl, sub, cell, num, num.dt, csum, work)
+
     def gather_drift():
         integrate._gather(g, fl_copy, pairs, 0.0, True, cell.lengths[0], cell.lengths[1], 0.0,
                           sums, True, work)
@@ -110,7 +120,11 @@ def main(argv=None):
         neighbors.build_csr(c.i, c.j, n)
 
     reps = steps
-    print(f"pair_kernel_ns_per_particle: {per_particle(pair_kernel, n, reps, a.repeat):.2f}")
+    print(f"pair_kernel_ns_per_particle: {per_particle(pair_kernel, n, reps, a.repeat):.2f}"
+          "  (the whole list)")
+    print(f"active_pairs_per_grain: {sub.active.i.size / n:.3f}")
+    print(f"pair_kernel_active_ns_per_particle: "
+          f"{per_particle(pair_kernel_active, n, reps, a.repeat):.2f}")
     print(f"gather_drift_ns_per_particle: {per_particle(gather_drift, n, reps, a.repeat):.2f}")
     print(f"cell_update_ns_per_particle: {per_particle(cell_update, n, reps, a.repeat):.3f}")
     print(f"rebuild_search_ns_per_particle: {per_particle(search, n, 20, a.repeat):.1f}")
