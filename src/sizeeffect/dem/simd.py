@@ -109,7 +109,10 @@ def gather_four_pairs(typingctx, pk, pair_i, pair_j, pair_shift, buf, p, q, stri
         shift_y = builder.shuffle_vector(s01, s23, _mask(1, 3, 5, 7))
         lx = builder.fmul(_splat(builder, h00), builder.fadd(dsx, shift_x))
         ly = builder.fmul(_splat(builder, h11), builder.fadd(dsy, shift_y))
-        for k, v in enumerate((lx, ly, rsum, dvpx, dvpy, dvhx, dvhy, rw)):
+        terms = {"lx": lx, "ly": ly, "rsum": rsum, "dvpx": dvpx, "dvpy": dvpy, "dvhx": dvhx,
+                 "dvhy": dvhy, "rw": rw}
+        for k, name in enumerate(BUFFER_ORDER):
+            v = terms[name]
             at = builder.add(q, builder.mul(stride, const(k)))
             builder.store(v, builder.bitcast(builder.gep(bufd, [at]), _V4.as_pointer()),
                           align=8)
