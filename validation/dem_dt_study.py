@@ -1,7 +1,7 @@
 """The DEM time step: biaxial strength, preparation and energy against dt_fraction
 (docs/VALIDATION.md, "dem — time step"; issue 14, requirement 3).
 
-dt = dt_fraction * sqrt(m_min / k_n), K = k_n / sigma3 = 1000.  Three parts, one task list
+dt = dt_fraction * sqrt(m_min / k_n), K = k_n / sigma3 = 1000.  Four parts, one task list
 (crash-safe, shared by worker processes, see ``tasklist.py``):
 
 (a) paired biaxial tests: the L = 20 samples of seeds 1-10 (HC, and LC1 / LC2 branched from
@@ -21,12 +21,17 @@ dt = dt_fraction * sqrt(m_min / k_n), K = k_n / sigma3 = 1000.  Three parts, one
     energy conserved) with the same start for every dt_fraction, dilute (the L = 20 lattice
     of seed 1, Phi = 0.42) and dense (the seed-1 HC sample expanded by 1.1 as LC2, Phi = 0.70),
     r.m.s. velocity 0.1 per component (the preparation's gases), T_ENERGY time units, E sampled
-    every 1.2 sqrt(m_min / k_n) (the same instants for every dt_fraction).
+    every 1.2 sqrt(m_min / k_n) (the same instants for every dt_fraction);
+(d) the chaos floor: each sample of (a) tested again at the default dt_fraction with every
+    grain moved by ~CHAOS_SHIFT D_max (a seeded random shift, far below any physical length):
+    the paired differences from the unmoved test show how far one sample's strength moves by
+    chaos alone, the yardstick for the differences between time steps in (a).
 
 Tasks, in order (:func:`tasks`): the samples (prep at 0.05), energy, the whole tests of seed 1,
 the short tests of LC1 / LC2, then HC, for seeds 2-10, the preparations at the other dt, the whole HC
 tests of seeds 2-10 (the reference and the default first), then the whole LC tests of seeds
-2-10 (the costliest; within a seed largest dt first).  A run stopped part-way (``touch OUT/STOP``) leaves complete pairs.
+2-10 (the costliest; within a seed largest dt first), and last the chaos floor (d).  A run
+stopped part-way (``touch OUT/STOP``) leaves complete pairs.
 
     NUMBA_NUM_THREADS=1 nice -n 15 .venv/bin/python validation/dem_dt_study.py work  # x2
     .venv/bin/python validation/dem_dt_study.py collect   # docs/data/dem_dt_*.csv, figure, tables
@@ -73,6 +78,9 @@ ENERGY_EVERY = 1.2
 GASES = ("dilute", "dense")
 #: inertial number of the energy-balance segments (that of validation/dem_energy_budget.py)
 BUDGET_INERTIAL = 1e-3
+#: part (d): r.m.s. shift of the grains (D_max) and the root of its seeds
+CHAOS_SHIFT = 1e-10
+CHAOS_SEED = 1414
 #: the rule of issue 14: strength within 0.5 % and a third of the paired s.e.; Phi, Z*
 RULE_REL, RULE_SE, RULE_PHI, RULE_Z = 0.005, 1.0 / 3.0, 0.001, 0.01
 
@@ -91,6 +99,8 @@ def tasks():
     # (the same samples and test, bit for bit: checked on seed 1)
     out += [("biax", s, p, f) for s in SEEDS[1:] for f in (0.2, 0.15, 0.1, 0.025, 0.05)
             for p in ("LC1", "LC2")]
+    # part (d), added after the rest had run: the chaos floor at the default step
+    out += [("chaos", s, p, PREP_FRACTION) for s in SEEDS for p in PROTOCOLS]
     return out
 
 
@@ -107,7 +117,7 @@ def sample_path(out: Path, protocol: str, seed: int) -> Path:
 
 
 def ready(out: Path, task) -> bool:
-    if task[0] in ("biax", "early"):
+    if task[0] in ("biax", "early", "chaos"):
         return (out / f"{name(('prep', task[1], PREP_FRACTION))}.json").exists()
     if task[0] == "budget" or (task[0] == "energy" and task[1] == "dense"):
         return (out / f"{name(('prep', 1, PREP_FRACTION))}.json").exists()
@@ -170,10 +180,17 @@ def run_prep(out: Path, seed: int, dt_fraction: float) -> dict:
 
 
 def run_biax(out: Path, seed: int, protocol: str, dt_fraction: float,
-             early: bool = False) -> dict:
-    """One test; ``early``: only to EARLY_CAP (the start of the curve, before slip events)."""
+             early: bool = False, shift: float = 0.0) -> dict:
+    """One test; ``early``: only to EARLY_CAP (the start of the curve, before slip events);
+    ``shift``: every grain first moved by a seeded random displacement of that r.m.s. size
+    per component (D_max; part (d))."""
     from sizeeffect.dem.biaxial import BiaxialParams, BiaxialTest, load_sample
     sim, sample, _ = load_sample(sample_path(out, protocol, seed))
+    if shift:
+        st = sim.state
+        rng = np.random.default_rng(np.random.SeedSequence([CHAOS_SEED, seed]))
+        st.s += rng.normal(0.0, shift, st.s.shape) / st.lengths[None, :]
+        st.forces_valid = False
     cap = EARLY_CAP if early else CAPS[protocol]
     params = BiaxialParams(inertial_number=INERTIAL, max_strain=cap, dt_fraction=dt_fraction)
     test = BiaxialTest.start(sim, params, sample)
@@ -198,7 +215,7 @@ def run_biax(out: Path, seed: int, protocol: str, dt_fraction: float,
                phi_peak=phi0 / (1.0 - ev[k]), z_star_peak=float(cur["z_star"].iloc[k]),
                phi_end=phi0 / (1.0 - ev[-1]), z_star_end=float(cur["z_star"].iloc[-1]))
     (out / "curves").mkdir(parents=True, exist_ok=True)
-    kind = "early" if early else "biax"
+    kind = "early" if early else ("chaos" if shift else "biax")
     cur.to_csv(out / "curves" / f"{name((kind, seed, protocol, dt_fraction))}.csv",
                index=False)
     return {"rows": [res]}
@@ -275,13 +292,16 @@ def run(out: Path, task) -> dict:
         return run_budget(out, *task[1:])
     if task[0] == "energy":
         return run_energy(out, *task[1:])
+    if task[0] == "chaos":
+        return run_biax(out, *task[1:], shift=CHAOS_SHIFT)
     return run_biax(out, *task[1:], early=task[0] == "early")
 
 
 # ---- collect -------------------------------------------------------------------------------
 def frames(out: Path):
     import pandas as pd
-    rows = {"prep": [], "biax": [], "early": [], "energy": [], "budget": [], "failed": []}
+    rows = {"prep": [], "biax": [], "early": [], "energy": [], "budget": [], "chaos": [],
+            "failed": []}
     for t, res in tasklist.results(out, tasks(), name):
         rows[t[0]].extend({**r, "kind": t[0]} for r in res["rows"])
         for f in res.get("failed", []):
@@ -340,6 +360,49 @@ def paired_table(biax):
                 "wall_s": float(cur.loc[seeds, "wall_s"].mean()),
             })
     return pd.DataFrame(rows)
+
+
+def chaos_table(biax, chaos, paired):
+    """Per protocol: the chaos floor (part (d): the paired differences of the moved test from
+    the unmoved one at PREP_FRACTION) next to the scatter of the paired differences between
+    time steps, with the two-sided F-test of their variances (a time step whose differences
+    scatter no more than chaos alone moves the strength by nothing measurable beyond it)."""
+    import pandas as pd
+    from scipy import stats
+    rows = []
+    for proto in PROTOCOLS:
+        c = chaos[chaos.protocol == proto].set_index("seed")
+        b = biax[(biax.protocol == proto) & (biax.dt_fraction == PREP_FRACTION)].set_index("seed")
+        seeds = c.index.intersection(b.index)
+        if len(seeds) < 2:
+            continue
+        d = c.loc[seeds, "strength"] - b.loc[seeds, "strength"]
+        n, sd = len(seeds), float(d.std(ddof=1))
+        base = {"protocol": proto, "chaos_pairs": n, "chaos_mean": float(d.mean()),
+                "chaos_se": sd / math.sqrt(n), "chaos_sd": sd,
+                "chaos_rms": float(np.sqrt(np.mean(d ** 2))),
+                "chaos_rel_sd": sd / float(b.loc[seeds, "strength"].mean())}
+        for _, r in paired[(paired.protocol == proto)
+                           & (paired.dt_fraction != REFERENCE)].iterrows():
+            ratio = (r.diff_sd / sd) ** 2
+            cdf = stats.f.cdf(ratio, r.pairs - 1, n - 1)
+            rows.append({**base, "dt_fraction": r.dt_fraction, "pairs": int(r.pairs),
+                         "diff": r["diff"], "diff_se": r.diff_se, "diff_sd": r.diff_sd,
+                         "sd_ratio": r.diff_sd / sd, "f_p": float(2.0 * min(cdf, 1.0 - cdf)),
+                         "t_chaos": abs(r["diff"]) / (sd / math.sqrt(r.pairs))})
+    return pd.DataFrame(rows)
+
+
+def chaos_markdown(ct) -> str:
+    lines = ["| protocol | chaos floor: moved minus unmoved at 0.05, mean ± s.e. (pairs) | its s.d. "
+             "(relative) | dt_fraction | s.d. of the differences from 0.025 | ratio to the floor "
+             "| F-test p (variances equal) | mean difference / (floor s.d. / sqrt(pairs)) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for _, r in ct.iterrows():
+        lines.append(f"| {r.protocol} | {r.chaos_mean:+.3f} ± {r.chaos_se:.3f} ({r.chaos_pairs}) | "
+                     f"{r.chaos_sd:.3f} ({r.chaos_rel_sd:.1%}) | {r.dt_fraction:g} | "
+                     f"{r.diff_sd:.3f} | {r.sd_ratio:.2f} | {r.f_p:.2f} | {r.t_chaos:.2f} |")
+    return "\n".join(lines)
 
 
 def prep_table(prep, failed):
@@ -449,12 +512,12 @@ def _rows(table, protocol):
     return table[table.protocol == protocol] if "protocol" in table else table
 
 
-def figure(out: Path, biax, paired, prept, energy, et, budget, path: Path) -> None:
+def figure(out: Path, biax, paired, prept, energy, et, budget, ct, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import pandas as pd
-    fig, ax = plt.subplots(2, 4, figsize=(20, 8.5))
+    fig, ax = plt.subplots(2, 5, figsize=(25, 8.5))
     colors = {"HC": "C0", "LC1": "C1", "LC2": "C2"}
     shift = {"HC": -0.003, "LC1": 0.0, "LC2": 0.003}
     a = ax[0, 0]
@@ -540,6 +603,22 @@ def figure(out: Path, biax, paired, prept, energy, et, budget, path: Path) -> No
             a.plot(100 * d.axial_strain, d.q, ls, lw=1, label=f"dt_fraction {f:g}")
     a.set(xlabel="axial strain (%)", ylabel="q", title="(h) LC2 seed 1: q at each dt_fraction")
     a.legend(fontsize=8)
+    a = ax[0, 4]
+    for proto in PROTOCOLS:
+        p = _rows(paired, proto)
+        p = p[p.dt_fraction != REFERENCE] if not p.empty else p
+        if p.empty:
+            continue
+        a.plot(p.dt_fraction, p.diff_sd, "o-", color=colors[proto], label=f"{proto}: dt vs 0.025")
+        c = _rows(ct, proto) if not ct.empty else ct
+        if not c.empty:
+            a.axhline(c.chaos_sd.iloc[0], color=colors[proto], ls="--",
+                      label=f"{proto}: chaos floor (grains moved {CHAOS_SHIFT:g} D_max)")
+    a.set_ylim(bottom=0)
+    a.set(xlabel="dt_fraction", ylabel="s.d. of the paired strength differences",
+          title="(i) time step against chaos alone")
+    a.legend(fontsize=7)
+    ax[1, 4].axis("off")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
@@ -707,7 +786,15 @@ def collect(out: Path) -> None:
     chosen, why = choice(paired, prept) if not paired.empty else (None, [])
     print("\n".join(why))
     print(f"largest dt_fraction passing the rule: {chosen}")
-    figure(out, biax, paired, prept, energy, et, budget, ROOT / "docs" / "figures" / "dem_dt.png")
+    chaos = fr["chaos"]
+    ct = chaos_table(biax, chaos, paired) if not (chaos.empty or paired.empty) else chaos
+    if not ct.empty:
+        chaos[["protocol", "seed", "dt_fraction", "strength", "strain_at_peak", "steps"]].sort_values(
+            ["protocol", "seed"]).to_csv(data / "dem_dt_chaos.csv", index=False)
+        print()
+        print(chaos_markdown(ct))
+    figure(out, biax, paired, prept, energy, et, budget, ct,
+           ROOT / "docs" / "figures" / "dem_dt.png")
 
 
 def pd_concat(frames_):
