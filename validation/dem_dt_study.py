@@ -23,9 +23,10 @@ dt = dt_fraction * sqrt(m_min / k_n), K = k_n / sigma3 = 1000.  Four parts, one 
     r.m.s. velocity 0.1 per component (the preparation's gases), T_ENERGY time units, E sampled
     every 1.2 sqrt(m_min / k_n) (the same instants for every dt_fraction);
 (d) the chaos floor: each sample of (a) tested again at the default dt_fraction with every
-    grain moved by ~CHAOS_SHIFT D_max (a seeded random shift, far below any physical length):
-    the paired differences from the unmoved test show how far one sample's strength moves by
-    chaos alone, the yardstick for the differences between time steps in (a).
+    grain moved by a seeded random shift of r.m.s. CHAOS_SHIFTS D_max (1e-10 and 1e-6, far
+    below any physical length): the paired differences from the unmoved test show how far one
+    sample's strength moves by chaos alone, the yardstick for the differences between time
+    steps in (a).
 
 Tasks, in order (:func:`tasks`): the samples (prep at 0.05), energy, the whole tests of seed 1,
 the short tests of LC1 / LC2, then HC, for seeds 2-10, the preparations at the other dt, the whole HC
@@ -78,8 +79,11 @@ ENERGY_EVERY = 1.2
 GASES = ("dilute", "dense")
 #: inertial number of the energy-balance segments (that of validation/dem_energy_budget.py)
 BUDGET_INERTIAL = 1e-3
-#: part (d): r.m.s. shift of the grains (D_max) and the root of its seeds
-CHAOS_SHIFT = 1e-10
+#: part (d): r.m.s. shift of the grains (D_max) per task kind, and the root of its seeds: a
+#: shift far below the overlaps (1e-10) and one of the size of a time step's own change of the
+#: forces (1e-6 D_max ~ 1e-4 of an overlap; dt_fraction 0.05 against 0.025 moves q by 7e-4
+#: before the first slip events), to see whether the floor depends on the shift's size
+CHAOS_SHIFTS = {"chaos": 1e-10, "chaos6": 1e-6}
 CHAOS_SEED = 1414
 #: the rule of issue 14: strength within 0.5 % and a third of the paired s.e.; Phi, Z*
 RULE_REL, RULE_SE, RULE_PHI, RULE_Z = 0.005, 1.0 / 3.0, 0.001, 0.01
@@ -100,7 +104,7 @@ def tasks():
     out += [("biax", s, p, f) for s in SEEDS[1:] for f in (0.2, 0.15, 0.1, 0.025, 0.05)
             for p in ("LC1", "LC2")]
     # part (d), added after the rest had run: the chaos floor at the default step
-    out += [("chaos", s, p, PREP_FRACTION) for s in SEEDS for p in PROTOCOLS]
+    out += [(k, s, p, PREP_FRACTION) for k in CHAOS_SHIFTS for s in SEEDS for p in PROTOCOLS]
     return out
 
 
@@ -117,7 +121,7 @@ def sample_path(out: Path, protocol: str, seed: int) -> Path:
 
 
 def ready(out: Path, task) -> bool:
-    if task[0] in ("biax", "early", "chaos"):
+    if task[0] in ("biax", "early", *CHAOS_SHIFTS):
         return (out / f"{name(('prep', task[1], PREP_FRACTION))}.json").exists()
     if task[0] == "budget" or (task[0] == "energy" and task[1] == "dense"):
         return (out / f"{name(('prep', 1, PREP_FRACTION))}.json").exists()
@@ -215,7 +219,7 @@ def run_biax(out: Path, seed: int, protocol: str, dt_fraction: float,
                phi_peak=phi0 / (1.0 - ev[k]), z_star_peak=float(cur["z_star"].iloc[k]),
                phi_end=phi0 / (1.0 - ev[-1]), z_star_end=float(cur["z_star"].iloc[-1]))
     (out / "curves").mkdir(parents=True, exist_ok=True)
-    kind = "early" if early else ("chaos" if shift else "biax")
+    kind = "early" if early else next((k for k, v in CHAOS_SHIFTS.items() if v == shift), "biax")
     cur.to_csv(out / "curves" / f"{name((kind, seed, protocol, dt_fraction))}.csv",
                index=False)
     return {"rows": [res]}
@@ -292,16 +296,16 @@ def run(out: Path, task) -> dict:
         return run_budget(out, *task[1:])
     if task[0] == "energy":
         return run_energy(out, *task[1:])
-    if task[0] == "chaos":
-        return run_biax(out, *task[1:], shift=CHAOS_SHIFT)
+    if task[0] in CHAOS_SHIFTS:
+        return run_biax(out, *task[1:], shift=CHAOS_SHIFTS[task[0]])
     return run_biax(out, *task[1:], early=task[0] == "early")
 
 
 # ---- collect -------------------------------------------------------------------------------
 def frames(out: Path):
     import pandas as pd
-    rows = {"prep": [], "biax": [], "early": [], "energy": [], "budget": [], "chaos": [],
-            "failed": []}
+    rows = {"prep": [], "biax": [], "early": [], "energy": [], "budget": [], "failed": [],
+            **{k: [] for k in CHAOS_SHIFTS}}
     for t, res in tasklist.results(out, tasks(), name):
         rows[t[0]].extend({**r, "kind": t[0]} for r in res["rows"])
         for f in res.get("failed", []):
@@ -363,22 +367,23 @@ def paired_table(biax):
 
 
 def chaos_table(biax, chaos, paired):
-    """Per protocol: the chaos floor (part (d): the paired differences of the moved test from
-    the unmoved one at PREP_FRACTION) next to the scatter of the paired differences between
-    time steps, with the two-sided F-test of their variances (a time step whose differences
-    scatter no more than chaos alone moves the strength by nothing measurable beyond it)."""
+    """Per protocol and shift: the chaos floor (part (d): the paired differences of the moved
+    test from the unmoved one at PREP_FRACTION) next to the scatter of the paired differences
+    between time steps, with the two-sided F-test of their variances (a time step whose
+    differences scatter no more than chaos alone moves the strength by nothing measurable
+    beyond it).  ``chaos``: the moved tests, with their ``shift``."""
     import pandas as pd
     from scipy import stats
     rows = []
-    for proto in PROTOCOLS:
-        c = chaos[chaos.protocol == proto].set_index("seed")
+    for proto, shift in [(p, x) for x in sorted(chaos["shift"].unique()) for p in PROTOCOLS]:
+        c = chaos[(chaos.protocol == proto) & (chaos["shift"] == shift)].set_index("seed")
         b = biax[(biax.protocol == proto) & (biax.dt_fraction == PREP_FRACTION)].set_index("seed")
         seeds = c.index.intersection(b.index)
         if len(seeds) < 2:
             continue
         d = c.loc[seeds, "strength"] - b.loc[seeds, "strength"]
         n, sd = len(seeds), float(d.std(ddof=1))
-        base = {"protocol": proto, "chaos_pairs": n, "chaos_mean": float(d.mean()),
+        base = {"protocol": proto, "shift": float(shift), "chaos_pairs": n, "chaos_mean": float(d.mean()),
                 "chaos_se": sd / math.sqrt(n), "chaos_sd": sd,
                 "chaos_rms": float(np.sqrt(np.mean(d ** 2))),
                 "chaos_rel_sd": sd / float(b.loc[seeds, "strength"].mean())}
@@ -394,14 +399,16 @@ def chaos_table(biax, chaos, paired):
 
 
 def chaos_markdown(ct) -> str:
-    lines = ["| protocol | chaos floor: moved minus unmoved at 0.05, mean ± s.e. (pairs) | its s.d. "
-             "(relative) | dt_fraction | s.d. of the differences from 0.025 | ratio to the floor "
-             "| F-test p (variances equal) | mean difference / (floor s.d. / sqrt(pairs)) |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| protocol | shift (D_max) | chaos floor: moved minus unmoved at 0.05, mean ± s.e. "
+             "(pairs) | its s.d. (relative) | dt_fraction | s.d. of the differences from 0.025 "
+             "| ratio to the floor | F-test p (variances equal) "
+             "| mean difference / (floor s.d. / sqrt(pairs)) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for _, r in ct.iterrows():
-        lines.append(f"| {r.protocol} | {r.chaos_mean:+.3f} ± {r.chaos_se:.3f} ({r.chaos_pairs}) | "
+        lines.append(f"| {r.protocol} | {r['shift']:g} | {r.chaos_mean:+.3f} ± {r.chaos_se:.3f} "
+                     f"({r.chaos_pairs}) | "
                      f"{r.chaos_sd:.3f} ({r.chaos_rel_sd:.1%}) | {r.dt_fraction:g} | "
-                     f"{r.diff_sd:.3f} | {r.sd_ratio:.2f} | {r.f_p:.2f} | {r.t_chaos:.2f} |")
+                     f"{r.diff_sd:.3f} | {r.sd_ratio:.2f} | {r.f_p:.3f} | {r.t_chaos:.2f} |")
     return "\n".join(lines)
 
 
@@ -611,9 +618,11 @@ def figure(out: Path, biax, paired, prept, energy, et, budget, ct, path: Path) -
             continue
         a.plot(p.dt_fraction, p.diff_sd, "o-", color=colors[proto], label=f"{proto}: dt vs 0.025")
         c = _rows(ct, proto) if not ct.empty else ct
-        if not c.empty:
-            a.axhline(c.chaos_sd.iloc[0], color=colors[proto], ls="--",
-                      label=f"{proto}: chaos floor (grains moved {CHAOS_SHIFT:g} D_max)")
+        for shift, ls in zip(sorted(CHAOS_SHIFTS.values()), ("--", ":")):
+            f = c[c["shift"] == shift] if not c.empty else c
+            if not f.empty:
+                a.axhline(f.chaos_sd.iloc[0], color=colors[proto], ls=ls,
+                          label=f"{proto}: chaos floor (grains moved {shift:g} D_max)")
     a.set_ylim(bottom=0)
     a.set(xlabel="dt_fraction", ylabel="s.d. of the paired strength differences",
           title="(i) time step against chaos alone")
@@ -786,11 +795,12 @@ def collect(out: Path) -> None:
     chosen, why = choice(paired, prept) if not paired.empty else (None, [])
     print("\n".join(why))
     print(f"largest dt_fraction passing the rule: {chosen}")
-    chaos = fr["chaos"]
+    chaos = pd_concat([fr[k].assign(shift=v) for k, v in CHAOS_SHIFTS.items() if not fr[k].empty])
     ct = chaos_table(biax, chaos, paired) if not (chaos.empty or paired.empty) else chaos
     if not ct.empty:
-        chaos[["protocol", "seed", "dt_fraction", "strength", "strain_at_peak", "steps"]].sort_values(
-            ["protocol", "seed"]).to_csv(data / "dem_dt_chaos.csv", index=False)
+        cols = ["protocol", "seed", "shift", "dt_fraction", "strength", "strain_at_peak", "steps"]
+        chaos[cols].sort_values(["protocol", "shift", "seed"]).to_csv(
+            data / "dem_dt_chaos.csv", index=False)
         print()
         print(chaos_markdown(ct))
     figure(out, biax, paired, prept, energy, et, budget, ct,
