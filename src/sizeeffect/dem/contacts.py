@@ -109,6 +109,10 @@ def pair_sqrt_mass(mass, pair_i, pair_j):
 #: at ~60 % of the integer instructions; docs/PERFORMANCE.md, issue 14 "index arithmetic")
 U = nb.uint64
 U1 = np.uint64(1)
+#: the first pass four pairs at a time in vector code (:mod:`.simd`); an intrinsic has no
+#: pure-Python form, so with ``NUMBA_DISABLE_JIT=1`` (debugging) every pair takes the scalar
+#: loop, the same operations in the same order (a constant to the compiled kernels)
+VECTOR_FIRST_PASS = not nb.config.DISABLE_JIT
 U2 = np.uint64(2)
 U8 = np.uint64(8)
 
@@ -194,7 +198,7 @@ def _pair_chunk(lo, hi, buf, pk, h00, h11, rate0, rate1, pair_i, pair_j, pair_sh
     base = U(lo)
     mu_ = U(m)
     q = U(0)
-    four = mu_ - mu_ % U(4)
+    four = mu_ - mu_ % U(4) if VECTOR_FIRST_PASS else U(0)
     while q < four:
         gather_four_pairs(pk, pair_i, pair_j, pair_shift, buf, base + q, q, U(BUFFER_STRIDE),
                           h00, h11)
