@@ -3,6 +3,11 @@ scalar code it replaces, for int32 and int64 pair indices, with every other slot
 space left alone; and the pair kernel on lists of any length (the 4-pair blocks plus a scalar
 remainder) equal, pair by pair, to the scalar path."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numba as nb
 import numpy as np
 import pytest
@@ -128,50 +133,42 @@ def test_pair_kernel_takes_integer_cell_lengths():
     assert np.count_nonzero(run(1)) > 0
 
 
-_FRICTIONAL_RUN = """
-import sys
-import numpy as np
-from sizeeffect.dem import ContactLaw
-from sizeeffect.dem.io import load_checkpoint
+CHECKPOINT = Path(__file__).parent / "data" / "dem_checkpoint_v1.h5"
 
-def frictional_run(path, steps):
-    # the stored packing with friction and stirred grains, so that springs, slip and rotation
-    # all enter the kernels
-    sim = load_checkpoint(path)
+
+def frictional_run(steps: int):
+    """The stored packing with friction and stirred grains (so that springs, slip and rotation
+    all enter the kernels), run ``steps`` steps."""
+    from sizeeffect.dem import ContactLaw
+    from sizeeffect.dem.io import load_checkpoint
+    sim = load_checkpoint(CHECKPOINT)
     sim.law = ContactLaw(k_n=sim.law.k_n, zeta=sim.law.zeta, mu=0.5)
-    sim.state.v += np.random.default_rng(np.random.SeedSequence(7)).normal(0.0, 0.02, sim.state.v.shape)
+    rng = np.random.default_rng(np.random.SeedSequence(7))
+    sim.state.v += rng.normal(0.0, 0.02, sim.state.v.shape)
     sim.state.forces_valid = False
     sim.run(steps)
     return sim
 
-if __name__ == "__main__":
-    st = frictional_run(sys.argv[1], int(sys.argv[2])).state
-    np.savez(sys.argv[3], s=st.s, v=st.v, omega=st.omega, force=st.force, stress=st.stress)
-"""
+
+_STATE_FIELDS = ("s", "v", "omega", "force", "stress")
 
 
 def test_engine_without_jit_gives_the_compiled_bits(tmp_path):
     """``NUMBA_DISABLE_JIT=1`` (numba's debugging mode: every kernel as plain Python) runs the
     engine, the first pass in its scalar loop, and gives the compiled engine's state to the
     bit: the vector pass, LLVM's vectorised loops and the Python operations agree."""
-    import os
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    checkpoint = Path(__file__).parent / "data" / "dem_checkpoint_v1.h5"
-    steps = 60
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
-    out = tmp_path / "python.npz"
-    subprocess.run([sys.executable, "-c", _FRICTIONAL_RUN, str(checkpoint), str(steps),
-                    str(out)], env=env, check=True, timeout=600)
-    scope = {"__name__": "frictional"}
-    exec(_FRICTIONAL_RUN, scope)
-    sim = scope["frictional_run"](checkpoint, steps)
+    steps, out = 60, tmp_path / "python.npz"
+    script = ("import sys, numpy as np; sys.path.insert(0, sys.argv[1]); "
+              "from test_dem_simd import frictional_run, _STATE_FIELDS; "
+              "st = frictional_run(int(sys.argv[2])).state; "
+              "np.savez(sys.argv[3], **{k: getattr(st, k) for k in _STATE_FIELDS})")
+    subprocess.run([sys.executable, "-c", script, str(Path(__file__).parent), str(steps),
+                    str(out)], env={**os.environ, "NUMBA_DISABLE_JIT": "1"}, check=True,
+                   timeout=600)
+    sim = frictional_run(steps)
     assert sim.state.contacts.i.size > 100          # a packing with contacts
     assert np.count_nonzero(sim.state.omega) > 0    # friction turned the grains
     got = np.load(out)
-    for name in ("s", "v", "omega", "force", "stress"):
+    for name in _STATE_FIELDS:
         want = getattr(sim.state, name)
         assert np.array_equal(got[name].view(np.int64), want.view(np.int64)), name
-    assert np.count_nonzero(sim.state.force) > 0

@@ -184,12 +184,15 @@ def run_prep(out: Path, seed: int, dt_fraction: float) -> dict:
 
 
 def run_biax(out: Path, seed: int, protocol: str, dt_fraction: float,
-             early: bool = False, shift: float = 0.0) -> dict:
-    """One test; ``early``: only to EARLY_CAP (the start of the curve, before slip events);
-    ``shift``: every grain first moved by a seeded random displacement of that r.m.s. size
-    per component (D_max; part (d))."""
+             kind: str = "biax") -> dict:
+    """One test of task kind ``kind``: "biax" (whole test), "early" (only to EARLY_CAP, the
+    start of the curve, before slip events) or a key of CHAOS_SHIFTS (whole test, every grain
+    first moved by a seeded random displacement of that r.m.s. size per component, D_max;
+    part (d))."""
     from sizeeffect.dem.biaxial import BiaxialParams, BiaxialTest, load_sample
     sim, sample, _ = load_sample(sample_path(out, protocol, seed))
+    early = kind == "early"
+    shift = CHAOS_SHIFTS.get(kind, 0.0)
     if shift:
         st = sim.state
         rng = np.random.default_rng(np.random.SeedSequence([CHAOS_SEED, seed]))
@@ -219,7 +222,6 @@ def run_biax(out: Path, seed: int, protocol: str, dt_fraction: float,
                phi_peak=phi0 / (1.0 - ev[k]), z_star_peak=float(cur["z_star"].iloc[k]),
                phi_end=phi0 / (1.0 - ev[-1]), z_star_end=float(cur["z_star"].iloc[-1]))
     (out / "curves").mkdir(parents=True, exist_ok=True)
-    kind = "early" if early else next((k for k, v in CHAOS_SHIFTS.items() if v == shift), "biax")
     cur.to_csv(out / "curves" / f"{name((kind, seed, protocol, dt_fraction))}.csv",
                index=False)
     return {"rows": [res]}
@@ -296,9 +298,7 @@ def run(out: Path, task) -> dict:
         return run_budget(out, *task[1:])
     if task[0] == "energy":
         return run_energy(out, *task[1:])
-    if task[0] in CHAOS_SHIFTS:
-        return run_biax(out, *task[1:], shift=CHAOS_SHIFTS[task[0]])
-    return run_biax(out, *task[1:], early=task[0] == "early")
+    return run_biax(out, *task[1:], kind=task[0])
 
 
 # ---- collect -------------------------------------------------------------------------------

@@ -109,12 +109,13 @@ def pair_sqrt_mass(mass, pair_i, pair_j):
 #: at ~60 % of the integer instructions; docs/PERFORMANCE.md, issue 14 "index arithmetic")
 U = nb.uint64
 U1 = np.uint64(1)
+U2 = np.uint64(2)
+U8 = np.uint64(8)
+
 #: the first pass four pairs at a time in vector code (:mod:`.simd`); an intrinsic has no
 #: pure-Python form, so with ``NUMBA_DISABLE_JIT=1`` (debugging) every pair takes the scalar
 #: loop, the same operations in the same order (a constant to the compiled kernels)
 VECTOR_FIRST_PASS = not nb.config.DISABLE_JIT
-U2 = np.uint64(2)
-U8 = np.uint64(8)
 
 
 #: work buffers of one chunk (:func:`_pair_chunk`): l_x, l_y, R_i + R_j (then the overlap),
