@@ -80,3 +80,31 @@ def simulate_batch(size, seeds, pool_map, m=5.0, batch_log="", fail=""):
         with open(batch_log, "a") as f:
             f.write(f"{size}: {','.join(str(s.entropy[2]) for s in seeds)}\n")
     return pool_map(_batched_one, [(size, seed, m, fail) for seed in seeds])
+
+
+def resumable(size, seed, *, checkpoint=None, steps=6, crash_at=""):
+    """A sample built in ``steps`` steps of random draws, saved to ``checkpoint`` (when the
+    campaign gives one) after each step and resumed from it; kills its worker after step 2
+    the first time it runs sample indices listed in ``crash_at`` (a comma string), i.e. when
+    it started without a checkpoint.  Scalars: the strength (the draws' sum, the same however
+    often the run was stopped) and the step it resumed from."""
+    index = int(seed.entropy[2])
+    rng = np.random.default_rng(seed)
+    draws = rng.random(int(steps))
+    done, total = 0, 0.0
+    if checkpoint and os.path.exists(checkpoint):
+        done, total = (float(x) for x in Path(checkpoint).read_text().split())
+        done = int(done)
+    resumed_from = done
+    while done < int(steps):
+        total += draws[done]
+        done += 1
+        if checkpoint:
+            Path(checkpoint).parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(checkpoint + ".tmp")
+            tmp.write_text(f"{done} {float(total)!r}")
+            os.replace(tmp, checkpoint)
+        if done == 2 and resumed_from == 0 and str(index) in str(crash_at).split(","):
+            os._exit(3)
+    return SampleResult(scalars={"strength": total, "resumed_from": resumed_from,
+                                 "had_checkpoint": checkpoint is not None})

@@ -657,3 +657,40 @@ def test_a_changed_model_default_is_refused_naming_it(tmp_path, monkeypatch):
     conn.close()
     with pytest.raises(InputError, match="default sigma0 was 0.5"):
         run(config(samples=7), tmp_path / "st")
+
+
+def test_a_sample_whose_worker_died_resumes_from_its_checkpoint(tmp_path):
+    params = {"steps": 6, "crash_at": "1"}
+    cfg = parse_config(dict(model="campaign_models:resumable", sizes=[4], samples=3, seed=5,
+                            params=params), "t.toml")
+    summary = run(cfg, tmp_path / "st", workers=2)
+    frame = export_frame(tmp_path / "st").set_index("index")
+    assert summary.done == 3 and summary.failed == 0
+    # the crashed sample went on from the step its checkpoint held (a neighbour whose pool
+    # broke with it may have gone on from its own)
+    assert frame.loc[1, "resumed_from"] == 2 and frame.resumed_from.between(0, 5).all()
+    assert frame.had_checkpoint.all()
+    unbroken = parse_config(dict(model="campaign_models:resumable", sizes=[4], samples=3, seed=5,
+                                 params={"steps": 6}), "t.toml")
+    run(unbroken, tmp_path / "ref", workers=1)
+    ref = export_frame(tmp_path / "ref").set_index("index")
+    assert (frame.strength == ref.strength).all()  # to the bit
+    # recorded samples leave no checkpoint behind; a status of the store says none is left
+    assert not list((tmp_path / "st").glob("checkpoints/**/*.h5"))
+    assert Store.open(tmp_path / "st").resumable() == 0
+    left = tmp_path / "st" / "checkpoints" / "g" / "L0004" / "000007.h5"  # as a killed run
+    left.parent.mkdir(parents=True)
+    left.write_text("1 0.5")
+    out = subprocess.run([sys.executable, "-m", "sizeeffect.cli", "campaign", "status",
+                          str(tmp_path / "st")], capture_output=True, text=True)
+    assert "1 unfinished sample(s) saved part-way" in out.stdout
+
+
+def test_a_model_without_a_checkpoint_argument_is_not_given_one(tmp_path):
+    from sizeeffect.campaign.models import load_model
+
+    assert load_model("campaign_models:resumable").checkpoints
+    assert not load_model(WL).checkpoints
+    assert "checkpoint" not in load_model("campaign_models:resumable").defaults
+    run(config(), tmp_path / "st")  # weakest_link would refuse an unknown keyword
+    assert len(export_frame(tmp_path / "st")) == 10

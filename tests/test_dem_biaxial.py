@@ -121,6 +121,32 @@ def test_simulate_for_the_campaign():
     assert {"q", "axial_strain", "volumetric_strain", "z"} <= set(res.curves.columns)
 
 
+def test_a_campaign_sample_resumes_from_its_checkpoint_with_the_unbroken_result(tmp_path,
+                                                                               monkeypatch):
+    from sizeeffect.dem import model
+
+    params = dict(protocol="LC1", inertial_number=1e-3, max_strain=0.01, shaking_steps=2000)
+    seed = lambda i: np.random.SeedSequence([3, 6, i])  # noqa: E731
+    unbroken = simulate(6, seed(0), **params)
+    ckpt = str(tmp_path / "ck" / "s0.h5")
+    protocol, prep, biax = model.split_params(params)
+    part, _ = model._start_or_resume(protocol, 6, seed(0), prep, biax, "cpu", ckpt)
+    half = unbroken.scalars["steps"] // 2 + 7
+    assert part.run(ckpt, max_steps=half) == "running"  # stopped part-way, saved
+    with monkeypatch.context() as m:  # resumed: the preparation does not run again
+        m.setattr(model, "_start", lambda *a: pytest.fail("prepared again"))
+        resumed = simulate(6, seed(0), checkpoint=ckpt, **params)
+    assert resumed.scalars["strength"] == unbroken.scalars["strength"]
+    assert resumed.scalars["steps"] == unbroken.scalars["steps"]
+    assert resumed.curves.equals(unbroken.curves)
+    # another sample, or other test parameters, find the file and do not use it
+    other = simulate(6, seed(1), checkpoint=ckpt, **params)
+    assert other.curves.equals(simulate(6, seed(1), **params).curves)
+    slower = dict(params, inertial_number=5e-4)
+    assert simulate(6, seed(1), checkpoint=ckpt, **slower).curves.equals(
+        simulate(6, seed(1), **slower).curves)
+
+
 @pytest.mark.parametrize("bad", [dict(inertial_number=-1e-3), dict(protocol="XX"),
                                  dict(max_strain=2.0), dict(stiffnes=100.0),
                                  dict(damping=2.0), dict(shaking_steps=-1)])

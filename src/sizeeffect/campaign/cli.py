@@ -129,6 +129,10 @@ def status(store_dir, n_errors):
         click.echo(state)
     if int(counts.pending.sum()):
         click.echo("time left: " + estimate(store.costs(), counts).text(workers))
+    resumable = store.resumable()
+    if resumable:
+        click.echo(f"{resumable} unfinished sample(s) saved part-way (checkpoints/): a local "
+                   f"run goes on from there")
     for grp, info in groups.items():
         click.echo(f"group {grp}: {_params_text(info['params'])}")
         sub = counts[counts.group == grp]

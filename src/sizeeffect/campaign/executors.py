@@ -78,6 +78,9 @@ def _usable_cores() -> int:
 class LocalExecutor:
     """A pool of ``workers`` local processes (forkserver, else spawn)."""
 
+    #: the workers see the store's disk: tasks get a checkpoint file in the store
+    checkpoints = True
+
     def __init__(self, workers: int | None = None, poll_s: float = 0.5):
         if workers is not None and workers < 1:
             raise InputError(f"must be at least 1, got {workers}", param="workers")
@@ -145,6 +148,9 @@ class LocalExecutor:
 
 class DaskExecutor:
     """Tasks on a Dask distributed scheduler (``tcp://HOST:PORT``) and its workers."""
+
+    #: a cluster's workers need not see the store's disk: no checkpoints
+    checkpoints = False
 
     def __init__(self, address: str, poll_s: float = 0.5, connect_timeout: float = 20):
         try:
@@ -216,6 +222,9 @@ class GpuExecutor:
     task the driver has (capacity unbounded), so each batch holds all the pending samples
     of a size; the first size submitted runs first.  ``model``: the campaign's (InputError
     naming --gpu unless it has a GPU batch and a CUDA device, or the simulator, is there)."""
+
+    #: a batch runs on the GPU in one go: no per-sample checkpoints
+    checkpoints = False
 
     def __init__(self, model: str, workers: int | None = None, batch: int = 256):
         from ..dem.gpu import require

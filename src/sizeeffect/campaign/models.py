@@ -12,6 +12,10 @@ campaign code (checking a campaign, recording its defaults, running a task) and
   raising :class:`~sizeeffect.errors.InputError` naming the bad one, and return them (the
   model's frozen parameter dataclass); without it the names are checked against DEFAULTS;
 - ``LEGACY_DEFAULTS`` (optional): defaults that changed before stores recorded them;
+- a keyword ``checkpoint`` of simulate (optional, not a parameter of the sample): a file
+  path where the model saves its progress and from which it resumes a sample stopped
+  part-way, giving the result an unbroken run gives (``campaign run`` on local workers passes
+  one per sample, :meth:`.store.Store.checkpoint_path`; the DEM's biaxial test uses it);
 - ``simulate_batch(size, seeds, pool_map, **params)`` (optional): several samples of one size
   at once on a GPU (``campaign run --gpu``), one SampleResult or the sample's exception per
   seed; ``pool_map(fn, items)`` maps a module-level function over worker processes (for the
@@ -38,6 +42,8 @@ MODELS = {
     "coulomb": "sizeeffect.lattice.coulomb:simulate",
     "dem": "sizeeffect.dem.model:simulate",
 }
+#: arguments of a model's simulate that are not parameters of the sample
+NOT_PARAMS = ("size", "seed", "checkpoint")
 
 
 @runtime_checkable
@@ -80,6 +86,8 @@ class _ModuleModel:
     known: tuple[str, ...] = field(default=())
     #: the module's simulate_batch (None: the model has no GPU batch)
     batch: Callable | None = None
+    #: simulate takes a ``checkpoint`` file path (see the module docstring)
+    checkpoints: bool = False
 
     def validate(self, size: int, **params):
         """Names checked against the model's parameters, then the module's validate."""
@@ -92,8 +100,11 @@ class _ModuleModel:
             return self.validator(size, **params)
         return {**self.defaults, **params}
 
-    def simulate(self, size: int, seed, **params):
-        """The module's simulate function (which checks its parameters itself)."""
+    def simulate(self, size: int, seed, checkpoint: str | None = None, **params):
+        """The module's simulate function (which checks its parameters itself);
+        ``checkpoint`` is passed on to a model that takes it, else ignored."""
+        if checkpoint is not None and self.checkpoints:
+            return self.function(size, seed, checkpoint=checkpoint, **params)
         return self.function(size, seed, **params)
 
     def simulate_batch(self, size: int, seeds, pool_map=map, **params):
@@ -117,19 +128,20 @@ def load_model(model: str) -> Model:
     sig = inspect.signature(fn)
     takes_any = any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
     defaults = getattr(module, "DEFAULTS", None)
+    checkpoints = "checkpoint" in sig.parameters
     known = [n for n, p in sig.parameters.items()
-             if n not in ("size", "seed") and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+             if n not in NOT_PARAMS and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
     if isinstance(defaults, dict) and takes_any:
         known, takes_any = list(defaults), False
     if not isinstance(defaults, dict):
         defaults = {n: p.default for n, p in sig.parameters.items()
-                    if n not in ("size", "seed") and p.default is not inspect.Parameter.empty}
+                    if n not in NOT_PARAMS and p.default is not inspect.Parameter.empty}
     legacy = {**defaults, **getattr(module, "LEGACY_DEFAULTS", {})}
     validator = getattr(module, "validate", None)
     batch = getattr(module, "simulate_batch", None)
     return _ModuleModel(model, fn, dict(defaults), legacy,
                         validator if callable(validator) else None, takes_any, tuple(known),
-                        batch if callable(batch) else None)
+                        batch if callable(batch) else None, checkpoints)
 
 
 def model_defaults(model: str) -> tuple[dict, dict]:

@@ -13,7 +13,7 @@ import logging
 import sys
 import time
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .. import __version__
 from ..errors import InputError
@@ -92,6 +92,8 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
                     "sample records its version)", store_path, ", ".join(others), __version__)
     states = store.states()
     queue = deque(plan_tasks(config, states, chosen))
+    if getattr(executor, "checkpoints", False):  # workers that see the store's disk keep progress there
+        queue = deque(replace(t, checkpoint=str(store.checkpoint_path(t))) for t in queue)
     attempts = {key: st[1] for key, st in states.items()}
     summary = RunSummary(executor=executor.name)
     run_id = store.start_run(executor.name, len(queue))
@@ -136,6 +138,7 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
                     outcome = Outcome(ok=False, error=f"storing the result failed: "
                                       f"{type(exc).__name__}: {exc}", worker=outcome.worker)
                     store.record(task, outcome, tries)
+                store.drop_checkpoint(task)  # recorded: a retry starts afresh
                 if outcome.ok:
                     summary.done += 1
                     bar.update(1)

@@ -416,6 +416,25 @@ class Store:
         with h5py.File(self.path / row[0], "r") as f:
             return {k: f[k][()] for k in f}
 
+    # ------------------------------------------------------------------ checkpoints
+    def checkpoint_path(self, task: Task) -> Path:
+        """Where a local worker keeps ``task``'s progress (for a model that takes
+        ``checkpoint``, which creates the folder when it first saves):
+        checkpoints/<group>/L<size>/<index>.h5.  The driver removes it once the sample's
+        outcome is recorded."""
+        return self.path / "checkpoints" / task.group / f"L{task.size:04d}" / f"{task.index:06d}.h5"
+
+    def drop_checkpoint(self, task: Task) -> None:
+        """Remove ``task``'s checkpoint (and a half-written one), if any."""
+        if task.checkpoint:
+            for path in (Path(task.checkpoint), Path(task.checkpoint + ".tmp")):
+                path.unlink(missing_ok=True)
+
+    def resumable(self) -> int:
+        """How many samples have a checkpoint to resume from (a run stopped part-way)."""
+        root = self.path / "checkpoints"
+        return sum(1 for _ in root.glob("*/L*/*.h5")) if root.is_dir() else 0
+
     # ------------------------------------------------------------------ writing (driver only)
     def _sample_stem(self, task: Task) -> str:
         return f"samples/{task.group}/L{task.size:04d}/{task.index:06d}"

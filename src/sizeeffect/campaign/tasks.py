@@ -35,6 +35,9 @@ class Task:
     index: int
     campaign_seed: int
     params: dict = field(default_factory=dict, hash=False, compare=False)
+    #: a file where a model that takes ``checkpoint`` keeps the sample's progress, so that
+    #: a task stopped part-way (a killed worker or driver) resumes there; None: no checkpoint
+    checkpoint: str | None = field(default=None, hash=False, compare=False)
 
     @property
     def key(self) -> tuple[str, int, int]:
@@ -102,7 +105,7 @@ def run_task(task: Task) -> Outcome:
     try:
         model = load_model(task.model)
         result = model.simulate(task.size, sample_seed(task.campaign_seed, task.size, task.index),
-                                **task.params)
+                                checkpoint=task.checkpoint, **task.params)
         return _result_outcome(task.model, result, time.perf_counter() - t0, worker,
                                time.process_time() - c0)
     except InputError as exc:

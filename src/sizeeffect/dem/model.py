@@ -8,6 +8,8 @@ failed by a campaign, not a bad campaign).
 
 from __future__ import annotations
 
+import dataclasses
+import os
 import time
 
 from ..errors import InputError
@@ -79,6 +81,43 @@ def _start(protocol, size, seed, prep, biax, backend):
     return test, prep_wall
 
 
+def _sample_key(protocol, size, seed, prep) -> list:
+    """What names one sample in a checkpoint: protocol, size, seed and preparation."""
+    return [protocol, int(size), str(getattr(seed, "entropy", seed)),
+            list(getattr(seed, "spawn_key", ())), dataclasses.asdict(prep)]
+
+
+def _resume(checkpoint, key, biax):
+    """The test saved in ``checkpoint`` if it is this sample's (same ``key``, same test
+    parameters), else None (no file, another sample's, or a file that cannot be read)."""
+    if not os.path.exists(checkpoint):
+        return None
+    try:
+        test = BiaxialTest.from_file(checkpoint)
+    except (InputError, OSError, KeyError, ValueError, TypeError):
+        return None
+    if test.sample.get("campaign_sample") != key or test.params != biax:
+        return None
+    return test
+
+
+def _start_or_resume(protocol, size, seed, prep, biax, backend, checkpoint):
+    """(test, prep wall seconds): resumed from ``checkpoint`` when it holds this sample's
+    test, else prepared and started (and saved there at once, when given, so that a stop
+    from then on never repeats the preparation)."""
+    key = _sample_key(protocol, size, seed, prep)
+    test = _resume(checkpoint, key, biax) if checkpoint else None
+    if test is not None:
+        test.sim.backend = backend
+        return test, float(test.sample["prep_wall_s"])
+    test, prep_wall = _start(protocol, size, seed, prep, biax, backend)
+    if checkpoint:
+        test.sample.update(campaign_sample=key, prep_wall_s=prep_wall)
+        os.makedirs(os.path.dirname(os.path.abspath(checkpoint)), exist_ok=True)
+        test.save(checkpoint)
+    return test, prep_wall
+
+
 def _result(test, prep_wall):
     from ..result import SampleResult
     scalars = test.summary()
@@ -86,14 +125,17 @@ def _result(test, prep_wall):
     return SampleResult(scalars=scalars, curves=test.curves(), fields={})
 
 
-def simulate(size, seed, *, backend: str = "cpu", **params):
+def simulate(size, seed, *, backend: str = "cpu", checkpoint=None, **params):
     """Prepare one sample and run its biaxial test: a :class:`sizeeffect.result.SampleResult`.
 
     ``params``: ``protocol`` (HC, LC1, LC2) and the options of :class:`PrepParams` and
     :class:`BiaxialParams` (e.g. ``inertial_number``, ``max_strain``, ``stiffness``,
     ``damping``, ``shaking_steps``).  ``backend``: where the test runs, "cpu" or "cuda" (the
     preparation runs on the CPU either way; not a parameter of the sample: the results agree
-    to round-off).  Scalars: the ``dem biaxial`` JSON plus ``phi_ini``, ``z_star_ini``,
+    to round-off).  ``checkpoint``: a file path (not a parameter of the sample) where the test
+    is saved after the preparation and every ``checkpoint_interval_s`` (180 s); a call that
+    finds this sample's test there resumes it, with the result of an unbroken run.
+    Scalars: the ``dem biaxial`` JSON plus ``phi_ini``, ``z_star_ini``,
     ``rattler_fraction_ini`` and ``prep_wall_s``; curves: q, strains, z, Z*.
     A blow-up or a compression out of steps raises :class:`SampleFailed` (bad parameters raise
     InputError).
@@ -104,8 +146,9 @@ def simulate(size, seed, *, backend: str = "cpu", **params):
         from .gpu import require
         require()
     try:
-        test, prep_wall = _start(protocol, size, seed, prep, biax, backend)
-        test.run()
+        test, prep_wall = _start_or_resume(protocol, size, seed, prep, biax, backend,
+                                           checkpoint)
+        test.run(path=checkpoint)
     except (BlowUpError, EquilibriumError) as exc:
         # this sample failed (its parameters were valid): a campaign records it as failed
         # and goes on, instead of stopping as it does for a bad parameter
