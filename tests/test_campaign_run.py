@@ -16,7 +16,7 @@ from sizeeffect.campaign.config import params_hash, parse_config
 from sizeeffect.campaign.report import export_frame, fit_groups
 from sizeeffect.campaign.runner import run_campaign
 from sizeeffect.campaign.store import Store
-from sizeeffect.campaign.tasks import Outcome, sample_seed
+from sizeeffect.campaign.tasks import Outcome, Task, sample_seed
 from sizeeffect.errors import InputError
 
 WL = "campaign_models:weakest_link"
@@ -684,6 +684,12 @@ def test_a_sample_whose_worker_died_resumes_from_its_checkpoint(tmp_path):
     out = subprocess.run([sys.executable, "-m", "sizeeffect.cli", "campaign", "status",
                           str(tmp_path / "st")], capture_output=True, text=True)
     assert "1 unfinished sample(s) saved part-way" in out.stdout
+    # recording that sample from a run that kept no checkpoint (Dask, GPU) drops the file too
+    left_by = Task(group="g", model="campaign_models:resumable", size=4, index=7, campaign_seed=5)
+    with Store.open(tmp_path / "st") as store:
+        assert store.checkpoint_path(left_by) == left
+        store.drop_checkpoint(left_by)
+        assert not left.exists() and store.resumable() == 0
 
 
 def test_a_model_without_a_checkpoint_argument_is_not_given_one(tmp_path):

@@ -425,10 +425,11 @@ class Store:
         return self.path / "checkpoints" / task.group / f"L{task.size:04d}" / f"{task.index:06d}.h5"
 
     def drop_checkpoint(self, task: Task) -> None:
-        """Remove ``task``'s checkpoint (and a half-written one), if any."""
-        if task.checkpoint:
-            for path in (Path(task.checkpoint), Path(task.checkpoint + ".tmp")):
-                path.unlink(missing_ok=True)
+        """Remove the sample's checkpoint (and a half-written one), if any: also one left by
+        an earlier local run when this one (Dask, GPU) kept none."""
+        path = self.checkpoint_path(task)
+        for stale in (path, path.with_name(path.name + ".tmp")):
+            stale.unlink(missing_ok=True)
 
     def resumable(self) -> int:
         """How many samples have a checkpoint to resume from (a run stopped part-way)."""
