@@ -152,7 +152,7 @@ def test_simulate_a_lattice_sample_and_its_result():
         sizeeffect.simulate("damage", 8, seed=2, frobnicate=1)
     with pytest.raises(InputError, match="granite"):
         sizeeffect.simulate("granite", 8)
-    with pytest.raises(InputError, match=r"^checkpoint model 'damage' keeps no checkpoints"):
+    with pytest.raises(InputError, match=r"^checkpoint is not taken by model 'damage'"):
         sizeeffect.simulate("damage", 8, seed=2, checkpoint="x.h5")
 
 

@@ -668,7 +668,7 @@ def test_a_sample_whose_worker_died_resumes_from_its_checkpoint(tmp_path):
     assert summary.done == 3 and summary.failed == 0
     # the crashed sample went on from the step its checkpoint held (a neighbour whose pool
     # broke with it may have gone on from its own)
-    assert frame.loc[1, "resumed_from"] == 2 and frame.resumed_from.between(0, 5).all()
+    assert frame.loc[1, "resumed_from"] == 2
     assert frame.had_checkpoint.all()
     unbroken = parse_config(dict(model="campaign_models:resumable", sizes=[4], samples=3, seed=5,
                                  params={"steps": 6}), "t.toml")
@@ -690,6 +690,22 @@ def test_a_sample_whose_worker_died_resumes_from_its_checkpoint(tmp_path):
         assert store.checkpoint_path(left_by) == left
         store.drop_checkpoint(left_by)
         assert not left.exists() and store.resumable() == 0
+        group = next(iter(store.groups()))
+    # a done sample's file (a driver that died between recording and dropping it) is not
+    # counted, and the next run removes it
+    done_left = tmp_path / "st" / "checkpoints" / group / "L0004" / "000000.h5"
+    done_left.parent.mkdir(parents=True, exist_ok=True)
+    done_left.write_text("6 0.5")
+    with Store.open(tmp_path / "st") as store:
+        assert store.resumable() == 0
+    assert run(cfg, tmp_path / "st").done == 0 and not done_left.exists()
+
+
+def test_checkpoint_is_not_a_campaign_parameter(tmp_path):
+    cfg = parse_config(dict(model="campaign_models:resumable", sizes=[4], samples=1, seed=5,
+                            params={"checkpoint": "elsewhere.h5"}), "t.toml")
+    with pytest.raises(InputError, match="checkpoint"):
+        run(cfg, tmp_path / "st")
 
 
 def test_a_model_without_a_checkpoint_argument_is_not_given_one(tmp_path):

@@ -139,7 +139,12 @@ def test_a_campaign_sample_resumes_from_its_checkpoint_with_the_unbroken_result(
     assert resumed.scalars["strength"] == unbroken.scalars["strength"]
     assert resumed.scalars["steps"] == unbroken.scalars["steps"]
     assert resumed.curves.equals(unbroken.curves)
-    # another sample, or other test parameters, find the file and do not use it
+    # a file that is not a test, another sample's, or other test parameters: not used
+    with open(ckpt, "wb") as fh:
+        fh.write(b"not a checkpoint")
+    assert simulate(6, seed(0), checkpoint=ckpt, **params).curves.equals(unbroken.curves)
+    with pytest.raises(InputError, match="^checkpoint needs a seed"):
+        simulate(6, None, checkpoint=ckpt, **params)
     other = simulate(6, seed(1), checkpoint=ckpt, **params)
     assert other.curves.equals(simulate(6, seed(1), **params).curves)
     slower = dict(params, inertial_number=5e-4)

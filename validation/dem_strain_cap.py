@@ -4,8 +4,8 @@ A biaxial test of the reproduction campaign (results/dem_fss.toml) ends at 10 % 
 when its softening rule has not stopped it first (docs/VALIDATION.md "dem - preparation and
 biaxial test").  Its strength is then the largest q up to 10 %, which is the strength of the
 whole test only if q does not rise above it later.  This reruns the store's samples that
-stopped at the cap (``SeedSequence([2014, L, i])``, same preparation, same test) with a larger
-cap and reports, per sample:
+stopped at the cap (``SeedSequence([seed, L, i])``, same preparation, same test) with a larger
+cap and reports, per sample (the seed and parameters are the store's):
 - the peak up to the old cap in the rerun (it must equal the stored strength to the bit: the
   same trajectory up to there);
 - the peak of the longer test, where it lies and how the longer test ended.
@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 
 from sizeeffect.campaign.report import export_frame
+from sizeeffect.campaign.store import Store
 from sizeeffect.dem.model import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 STORE = ROOT / "results" / "dem_fss.store"
 OUT = ROOT / "docs" / "data" / "dem_strain_cap.jsonl"
-SEED = 2014
 
 
 def done_rows() -> list[dict]:
@@ -41,16 +41,22 @@ def done_rows() -> list[dict]:
 
 
 def capped_samples(store: Path, max_size: int):
-    """The store's done samples that stopped at their strain cap, smallest first."""
+    """The store's done samples that stopped at their strain cap, smallest first, and
+    (campaign seed, {group: its parameters})."""
     frame = export_frame(store)
     capped = frame[(frame.stop_reason == "max_strain") & (frame["size"] <= max_size)]
-    return capped.sort_values(["size", "protocol", "index"])
+    with Store.open(store) as st:
+        seed = json.loads(st.meta()["identity"])["seed"]
+        params = {g: info["params"] for g, info in st.groups().items()}
+    return capped.sort_values(["size", "protocol", "index"]), seed, params
 
 
-def rerun(row, max_strain: float) -> dict:
+def rerun(row, seed: int, params: dict, max_strain: float) -> dict:
+    """The sample of ``row`` (its group's parameters, the campaign's seed) tested again to
+    ``max_strain``."""
     size, index = int(row["size"]), int(row["index"])
-    res = simulate(size, np.random.SeedSequence([SEED, size, index]), protocol=row["protocol"],
-                   inertial_number=float(row["inertial_number"]), max_strain=max_strain)
+    res = simulate(size, np.random.SeedSequence([seed, size, index]),
+                   **{**params, "max_strain": max_strain})
     s, c = res.scalars, res.curves
     if s["phi_ini"] != float(row["phi_ini"]):
         raise SystemExit(f"{row['protocol']} L={size} sample {index}: prepared Phi "
@@ -75,11 +81,12 @@ def main(argv=None):
     ap.add_argument("--max-strain", type=float, default=0.2)
     a = ap.parse_args(argv)
     have = {(r["protocol"], r["size"], r["index"], r["max_strain"]) for r in done_rows()}
-    for _, row in capped_samples(a.store, a.max_size).iterrows():
+    capped, seed, params = capped_samples(a.store, a.max_size)
+    for _, row in capped.iterrows():
         key = (row["protocol"], int(row["size"]), int(row["index"]), a.max_strain)
         if key in have:
             continue
-        out = rerun(row, a.max_strain)
+        out = rerun(row, seed, params[row["params_hash"]], a.max_strain)
         with OUT.open("a") as fh:
             fh.write(json.dumps(out) + "\n")
         print(json.dumps(out), flush=True)

@@ -103,8 +103,10 @@ def simulate(model: str, size: int, seed=0, **params):
         (``friction_angle=30``, ``disorder=0.3``, ``protocol="LC1"``); unknown or invalid
         ones raise :class:`~sizeeffect.errors.InputError` naming them.  The DEM also takes
         ``backend="cuda"``: its biaxial test on an NVIDIA GPU (numba-cuda; the preparation
-        stays on the CPU), and ``checkpoint="FILE.h5"``: the test saved there part-way and
-        resumed from it by the same call (the result of an unbroken run).
+        stays on the CPU), and ``checkpoint="FILE.h5"``: the test is saved there as it runs
+        (and left there at its end), and a later call for the same sample (size, seed,
+        parameters) resumes a test that was stopped part-way, with the result of an
+        unbroken run.
 
     Returns
     -------
@@ -124,8 +126,8 @@ def simulate(model: str, size: int, seed=0, **params):
 
     m = load_model(model)
     if params.get("checkpoint") is not None and not m.checkpoints:
-        raise InputError(f"model {model!r} keeps no checkpoints (the DEM does)",
-                         param="checkpoint")
+        raise InputError(f"is not taken by model {model!r} (its simulate keeps no "
+                         f"checkpoint; the DEM's does)", param="checkpoint")
     result = m.simulate(size, seed, **params)
     result.model = model
     return result

@@ -4,7 +4,8 @@ Both expose the same small interface to the driver: ``capacity`` (tasks that
 can run at once), ``submit(task) -> future``, ``wait(futures) -> finished
 futures`` (returns within ``poll_s`` so Ctrl-C is seen), ``outcome(future) ->
 Outcome`` (a lost worker becomes a failed Outcome, never an exception) and
-``close()``. Workers only compute; they never touch the store.
+``close()``. Workers only compute; they never touch the store's catalog or sample
+files (local workers may write their own sample's checkpoint, see ``checkpoints``).
 """
 
 from __future__ import annotations

@@ -91,6 +91,10 @@ class _ModuleModel:
 
     def validate(self, size: int, **params):
         """Names checked against the model's parameters, then the module's validate."""
+        for key in params:
+            if key in NOT_PARAMS:
+                raise InputError(f"is not a parameter of a sample of model {self.name!r} (the "
+                                 f"campaign sets it)", param=key)
         if not self.open_ended:
             for key in params:
                 if key not in self.known:

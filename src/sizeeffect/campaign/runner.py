@@ -92,7 +92,9 @@ def run_campaign(config: CampaignConfig, store_path, *, workers: int | None = No
                     "sample records its version)", store_path, ", ".join(others), __version__)
     states = store.states()
     queue = deque(plan_tasks(config, states, chosen))
-    if getattr(executor, "checkpoints", False):  # workers that see the store's disk keep progress there
+    store.prune_checkpoints()
+    # workers that see the store's disk keep each sample's progress there
+    if getattr(executor, "checkpoints", False):
         queue = deque(replace(t, checkpoint=str(store.checkpoint_path(t))) for t in queue)
     attempts = {key: st[1] for key, st in states.items()}
     summary = RunSummary(executor=executor.name)

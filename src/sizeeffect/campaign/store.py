@@ -431,10 +431,33 @@ class Store:
         for stale in (path, path.with_name(path.name + ".tmp")):
             stale.unlink(missing_ok=True)
 
-    def resumable(self) -> int:
-        """How many samples have a checkpoint to resume from (a run stopped part-way)."""
+    def _checkpoints_of(self, status: str | None):
+        """The checkpoint files of samples whose catalog status is ``status`` (None: of
+        samples not done, i.e. pending or failed with their file kept)."""
         root = self.path / "checkpoints"
-        return sum(1 for _ in root.glob("*/L*/*.h5")) if root.is_dir() else 0
+        if not root.is_dir():
+            return []
+        states = self.states()
+        found = []
+        for path in root.glob("*/L*/*.h5"):
+            try:
+                key = (path.parent.parent.name, int(path.parent.name[1:]), int(path.stem))
+            except ValueError:  # not a name checkpoint_path gives
+                continue
+            now = states.get(key, ("pending",))[0]
+            if (now == status) if status is not None else (now != "done"):
+                found.append(path)
+        return found
+
+    def resumable(self) -> int:
+        """How many samples not yet done have a checkpoint to resume from."""
+        return len(self._checkpoints_of(None))
+
+    def prune_checkpoints(self) -> None:
+        """Drop the checkpoints of done samples (left when a driver died between recording
+        a sample and dropping its file)."""
+        for path in self._checkpoints_of("done"):
+            path.unlink(missing_ok=True)
 
     # ------------------------------------------------------------------ writing (driver only)
     def _sample_stem(self, task: Task) -> str:

@@ -81,10 +81,13 @@ def _start(protocol, size, seed, prep, biax, backend):
     return test, prep_wall
 
 
-def _sample_key(protocol, size, seed, prep) -> list:
-    """What names one sample in a checkpoint: protocol, size, seed and preparation."""
+def _sample_key(protocol, size, seed, prep, backend) -> list:
+    """What names one sample's test in a checkpoint: protocol, size, seed, preparation, the
+    backend and the package version (a file of other code is not resumed)."""
+    from .. import __version__
     return [protocol, int(size), str(getattr(seed, "entropy", seed)),
-            list(getattr(seed, "spawn_key", ())), dataclasses.asdict(prep)]
+            list(getattr(seed, "spawn_key", ())), dataclasses.asdict(prep), backend,
+            __version__]
 
 
 def _resume(checkpoint, key, biax):
@@ -105,7 +108,7 @@ def _start_or_resume(protocol, size, seed, prep, biax, backend, checkpoint):
     """(test, prep wall seconds): resumed from ``checkpoint`` when it holds this sample's
     test, else prepared and started (and saved there at once, when given, so that a stop
     from then on never repeats the preparation)."""
-    key = _sample_key(protocol, size, seed, prep)
+    key = _sample_key(protocol, size, seed, prep, backend)
     test = _resume(checkpoint, key, biax) if checkpoint else None
     if test is not None:
         test.sim.backend = backend
@@ -133,8 +136,10 @@ def simulate(size, seed, *, backend: str = "cpu", checkpoint=None, **params):
     ``damping``, ``shaking_steps``).  ``backend``: where the test runs, "cpu" or "cuda" (the
     preparation runs on the CPU either way; not a parameter of the sample: the results agree
     to round-off).  ``checkpoint``: a file path (not a parameter of the sample) where the test
-    is saved after the preparation and every ``checkpoint_interval_s`` (180 s); a call that
-    finds this sample's test there resumes it, with the result of an unbroken run.
+    is saved after the preparation, every ``checkpoint_interval_s`` (180 s) and at its end
+    (the file is left in place); a later call for the same sample (size, seed, parameters,
+    backend, package version) that finds it there resumes it, with the result of an unbroken
+    run, and any other file there is ignored and overwritten.
     Scalars: the ``dem biaxial`` JSON plus ``phi_ini``, ``z_star_ini``,
     ``rattler_fraction_ini`` and ``prep_wall_s``; curves: q, strains, z, Z*.
     A blow-up or a compression out of steps raises :class:`SampleFailed` (bad parameters raise
@@ -142,6 +147,9 @@ def simulate(size, seed, *, backend: str = "cpu", checkpoint=None, **params):
     """
     check_size(size)
     protocol, prep, biax = split_params(params)
+    if checkpoint is not None and seed is None:
+        raise InputError("needs a seed (seed=None draws another sample on every call)",
+                         param="checkpoint")
     if backend == "cuda":
         from .gpu import require
         require()
