@@ -47,7 +47,9 @@ def run(campaign_file, store_dir, workers, scheduler, progress, only, gpu):
     An existing store accepts the campaign only if it differs by added sizes,
     samples or sweep values (every group holding samples must still be in the
     file). Failed samples are recorded with their error and retried up to
-    max_attempts; Ctrl-C (or SIGTERM) stops and keeps what is done.
+    max_attempts; Ctrl-C (or SIGTERM) stops and keeps what is done. On local
+    workers a DEM sample in flight is also kept part-way (STORE/checkpoints/) and
+    the next run goes on from there.
 
     \b
     CAMPAIGN.toml keys:
