@@ -133,8 +133,8 @@ def status(store_dir, n_errors):
         click.echo("time left: " + estimate(store.costs(), counts).text(workers))
     resumable = store.resumable()
     if resumable:
-        click.echo(f"{resumable} unfinished sample(s) saved part-way (checkpoints/): a local "
-                   f"run goes on from there")
+        click.echo(f"{resumable} unfinished sample(s) saved part-way (checkpoints/): running "
+                   f"now, or the next local run goes on from there")
     for grp, info in groups.items():
         click.echo(f"group {grp}: {_params_text(info['params'])}")
         sub = counts[counts.group == grp]
