@@ -422,7 +422,7 @@ class Store:
         ``checkpoint``, which creates the folder when it first saves):
         checkpoints/<group>/L<size>/<index>.h5.  The driver removes it once the sample's
         outcome is recorded."""
-        return self.path / "checkpoints" / task.group / f"L{task.size:04d}" / f"{task.index:06d}.h5"
+        return self.path / "checkpoints" / f"{_sample_part(task.group, task.size, task.index)}.h5"
 
     def drop_checkpoint(self, task: Task) -> None:
         """Remove the sample's checkpoint (and a half-written one), if any: also one left by
@@ -431,9 +431,8 @@ class Store:
         for stale in (path, path.with_name(path.name + ".tmp")):
             stale.unlink(missing_ok=True)
 
-    def _checkpoints_of(self, status: str | None):
-        """The checkpoint files of samples whose catalog status is ``status`` (None: of
-        samples not done, i.e. pending or failed with their file kept)."""
+    def _checkpoint_files(self) -> list[tuple[str, Path]]:
+        """(catalog status of its sample, "pending" if none; path) of every checkpoint."""
         root = self.path / "checkpoints"
         if not root.is_dir():
             return []
@@ -444,24 +443,23 @@ class Store:
                 key = (path.parent.parent.name, int(path.parent.name[1:]), int(path.stem))
             except ValueError:  # not a name checkpoint_path gives
                 continue
-            now = states.get(key, ("pending",))[0]
-            if (now == status) if status is not None else (now != "done"):
-                found.append(path)
+            found.append((states.get(key, ("pending",))[0], path))
         return found
 
     def resumable(self) -> int:
         """How many samples not yet done have a checkpoint to resume from."""
-        return len(self._checkpoints_of(None))
+        return sum(status != "done" for status, _ in self._checkpoint_files())
 
     def prune_checkpoints(self) -> None:
         """Drop the checkpoints of done samples (left when a driver died between recording
         a sample and dropping its file)."""
-        for path in self._checkpoints_of("done"):
-            path.unlink(missing_ok=True)
+        for status, path in self._checkpoint_files():
+            if status == "done":
+                path.unlink(missing_ok=True)
 
     # ------------------------------------------------------------------ writing (driver only)
     def _sample_stem(self, task: Task) -> str:
-        return f"samples/{task.group}/L{task.size:04d}/{task.index:06d}"
+        return f"samples/{_sample_part(task.group, task.size, task.index)}"
 
     def _write_files(self, task: Task, outcome: Outcome, curves: bool, fields: bool):
         stem = self._sample_stem(task)
@@ -525,6 +523,11 @@ class Store:
         with self._write():
             self.conn.execute("UPDATE runs SET finished=?, outcome=? WHERE id=?",
                               (_now(), outcome, run_id))
+
+
+def _sample_part(group: str, size: int, index: int) -> str:
+    """A sample's path below samples/ or checkpoints/ (without suffix)."""
+    return f"{group}/L{size:04d}/{index:06d}"
 
 
 def run_is_alive(run: dict) -> bool:
