@@ -82,12 +82,13 @@ def simulate_batch(size, seeds, pool_map, m=5.0, batch_log="", fail=""):
     return pool_map(_batched_one, [(size, seed, m, fail) for seed in seeds])
 
 
-def resumable(size, seed, *, checkpoint=None, steps=6, crash_at=""):
+def resumable(size, seed, *, checkpoint=None, steps=6, crash_at="", saved_cpu=True):
     """A sample built in ``steps`` steps of random draws, saved to ``checkpoint`` (when the
     campaign gives one) after each step and resumed from it; kills its worker after step 2
     the first time it runs sample indices listed in ``crash_at`` (a comma string), i.e. when
     it started without a checkpoint.  Scalars: the strength (the draws' sum, the same however
-    often the run was stopped) and the step it resumed from."""
+    often the run was stopped) and the step it resumed from.  A resumed run reports that its
+    saved steps cost 100 wall and 60 CPU seconds each (CPU unknown: ``saved_cpu`` false)."""
     index = int(seed.entropy[2])
     rng = np.random.default_rng(seed)
     draws = rng.random(int(steps))
@@ -107,4 +108,6 @@ def resumable(size, seed, *, checkpoint=None, steps=6, crash_at=""):
         if done == 2 and resumed_from == 0 and str(index) in str(crash_at).split(","):
             os._exit(3)
     return SampleResult(scalars={"strength": total, "resumed_from": resumed_from,
-                                 "had_checkpoint": checkpoint is not None})
+                                 "had_checkpoint": checkpoint is not None},
+                        resumed_wall_s=100.0 * resumed_from,
+                        resumed_cpu_s=60.0 * resumed_from if saved_cpu else float("nan"))

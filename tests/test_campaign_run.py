@@ -675,6 +675,13 @@ def test_a_sample_whose_worker_died_resumes_from_its_checkpoint(tmp_path):
     run(unbroken, tmp_path / "ref", workers=1)
     ref = export_frame(tmp_path / "ref").set_index("index")
     assert (frame.strength == ref.strength).all()  # to the bit
+    # the resumed sample's recorded cost holds its saved part (2 steps: 200 s wall, 120 s CPU)
+    with Store.open(tmp_path / "st") as store:
+        cost = store.costs().set_index("index")
+    resumed = frame.resumed_from > 0
+    assert (cost.wall_s[resumed] >= 100 * frame.resumed_from[resumed]).all()
+    assert (cost.cpu_s[resumed] >= 60 * frame.resumed_from[resumed]).all()
+    assert (cost.wall_s[~resumed] < 100).all() and (cost.cpu_s[~resumed] < 60).all()
     # recorded samples leave no checkpoint behind; a status of the store says none is left
     assert not list((tmp_path / "st").glob("checkpoints/**/*.h5"))
     assert Store.open(tmp_path / "st").resumable() == 0
@@ -699,6 +706,22 @@ def test_a_sample_whose_worker_died_resumes_from_its_checkpoint(tmp_path):
     with Store.open(tmp_path / "st") as store:
         assert store.resumable() == 0
     assert run(cfg, tmp_path / "st").done == 0 and not done_left.exists()
+
+
+def test_a_resumed_sample_whose_saved_part_kept_no_cpu_time_records_none(tmp_path):
+    from sizeeffect.campaign.tasks import run_task
+
+    ckpt = tmp_path / "s.ck"
+    ckpt.write_text("4 1.5")  # as left by a run stopped after 4 of 6 steps
+    task = Task(group="g", model="campaign_models:resumable", size=4, index=0, campaign_seed=5,
+                params={"saved_cpu": False}, checkpoint=str(ckpt))
+    out = run_task(task)
+    assert out.ok and out.scalars["resumed_from"] == 4
+    assert out.wall_s >= 400.0 and out.cpu_s is None  # the store then costs it by wall time
+    ckpt.write_text("4 1.5")
+    out = run_task(Task(group="g", model="campaign_models:resumable", size=4, index=0,
+                        campaign_seed=5, checkpoint=str(ckpt)))
+    assert 400.0 <= out.wall_s < 401.0 and 240.0 <= out.cpu_s < 241.0
 
 
 def test_checkpoint_is_not_a_campaign_parameter(tmp_path):

@@ -1,7 +1,10 @@
 """Biaxial test: imposed axial rate from I, lateral stress held, records, stopping rule,
 checkpoint/resume, and the campaign entry point simulate()."""
 
+import json
 import math
+
+import h5py
 
 import numpy as np
 import pytest
@@ -130,12 +133,28 @@ def test_a_campaign_sample_resumes_from_its_checkpoint_with_the_unbroken_result(
     unbroken = simulate(6, seed(0), **params)
     ckpt = str(tmp_path / "ck" / "s0.h5")
     protocol, prep, biax = model.split_params(params)
-    part, _ = model._start_or_resume(protocol, 6, seed(0), prep, biax, "cpu", ckpt)
+    part, prep_wall, earlier = model._start_or_resume(protocol, 6, seed(0), prep, biax, "cpu",
+                                                      ckpt)
+    assert earlier == (0.0, 0.0) and unbroken.resumed_wall_s == unbroken.resumed_cpu_s == 0.0
     half = unbroken.scalars["steps"] // 2 + 7
     assert part.run(ckpt, max_steps=half) == "running"  # stopped part-way, saved
     with monkeypatch.context() as m:  # resumed: the preparation does not run again
         m.setattr(model, "_start", lambda *a: pytest.fail("prepared again"))
         resumed = simulate(6, seed(0), checkpoint=ckpt, **params)
+    # what the saved part cost (preparation and the test's first half) comes back with it
+    assert resumed.resumed_wall_s == prep_wall + part.wall_s
+    assert 0.0 < part.cpu_s and 0.0 < resumed.resumed_cpu_s < math.inf
+    assert resumed.scalars["wall_s"] > part.wall_s  # the test's wall time over both runs
+    # a run file written before CPU times were kept: the saved part's CPU time is unknown
+    part.run(ckpt, max_steps=0)  # the half-way state again
+    with h5py.File(ckpt, "r+") as f:
+        del f["user"].attrs["cpu_s"]
+        sample = json.loads(f["user"].attrs["sample"])
+        del sample["prep_cpu_s"]
+        f["user"].attrs["sample"] = json.dumps(sample)
+    old = simulate(6, seed(0), checkpoint=ckpt, **params)
+    assert math.isnan(old.resumed_cpu_s) and old.resumed_wall_s == prep_wall + part.wall_s
+    assert old.curves.equals(unbroken.curves)
     assert resumed.scalars["strength"] == unbroken.scalars["strength"]
     assert resumed.scalars["steps"] == unbroken.scalars["steps"]
     assert resumed.curves.equals(unbroken.curves)

@@ -62,6 +62,11 @@ class SampleResult:
         Named arrays at the end of the run (``"damage"``, ``"eps_p"``: L x L).
     model : str
         The model's name, when known (set by :func:`sizeeffect.simulate`).
+    resumed_wall_s, resumed_cpu_s : float
+        What the sample cost before the call that returned it, in seconds: the parts saved in
+        the checkpoint it resumed from (wall time; CPU time, NaN where those parts did not
+        measure it).  0 for a sample run in one call.  A campaign adds them to the cost it
+        records, so that its time estimates see a resumed sample's whole cost.
 
     Examples
     --------
@@ -78,6 +83,8 @@ class SampleResult:
     curves: pd.DataFrame = field(default_factory=pd.DataFrame)
     fields: dict[str, np.ndarray] = field(default_factory=dict)
     model: str = ""
+    resumed_wall_s: float = 0.0
+    resumed_cpu_s: float = 0.0
 
     @property
     def strength(self) -> float:

@@ -9,6 +9,7 @@ they differ only by their parameters.
 
 from __future__ import annotations
 
+import math
 import os
 import socket
 import time
@@ -96,7 +97,8 @@ def _worker() -> str:
 def run_task(task: Task) -> Outcome:
     """Simulate one sample; never raises (errors come back in the Outcome).  Its cost is
     measured twice: wall seconds, and CPU seconds of the worker process (all its threads),
-    which on a loaded machine stay near what the sample takes on an idle core."""
+    which on a loaded machine stay near what the sample takes on an idle core; a sample
+    resumed from a checkpoint adds what its saved parts cost (``SampleResult.resumed_*``)."""
     from .. import __version__
     from .models import load_model  # imported here: cheap in workers that already have it
 
@@ -106,8 +108,12 @@ def run_task(task: Task) -> Outcome:
         model = load_model(task.model)
         result = model.simulate(task.size, sample_seed(task.campaign_seed, task.size, task.index),
                                 checkpoint=task.checkpoint, **task.params)
-        return _result_outcome(task.model, result, time.perf_counter() - t0, worker,
-                               time.process_time() - c0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        # a sample resumed from a checkpoint: its cost includes the parts saved there
+        wall += float(getattr(result, "resumed_wall_s", 0.0))
+        cpu += float(getattr(result, "resumed_cpu_s", 0.0))
+        return _result_outcome(task.model, result, wall, worker,
+                               cpu if math.isfinite(cpu) else None)
     except InputError as exc:
         return Outcome(ok=False, error=str(exc), input_error=True,
                        wall_s=time.perf_counter() - t0, worker=worker)

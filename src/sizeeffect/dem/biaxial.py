@@ -247,7 +247,8 @@ class BiaxialTest:
     """
 
     def __init__(self, sim: Simulation, params: BiaxialParams, sample: dict, ref: dict,
-                 rows: dict, acc: np.ndarray, status: str = "running", wall_s: float = 0.0):
+                 rows: dict, acc: np.ndarray, status: str = "running", wall_s: float = 0.0,
+                 cpu_s: float = 0.0):
         self.sim = sim
         self.params = params
         self.sample = sample
@@ -255,7 +256,8 @@ class BiaxialTest:
         self.rows = rows
         self.acc = acc
         self.status = status
-        self.wall_s = wall_s
+        self.wall_s = wall_s  # wall seconds of the test so far, over all its runs
+        self.cpu_s = cpu_s  # CPU seconds of the same (NaN: a run file that did not keep them)
 
     # ---- construction --------------------------------------------------------------------
     @classmethod
@@ -292,7 +294,8 @@ class BiaxialTest:
         params = BiaxialParams(**extra["params"])
         rows = {c: list(np.asarray(extra[f"curve_{c}"], float)) for c in CURVE_COLUMNS}
         return cls(sim, params, extra["sample"], extra["ref"], rows,
-                   np.asarray(extra["acc"], float), extra["status"], float(extra["wall_s"]))
+                   np.asarray(extra["acc"], float), extra["status"], float(extra["wall_s"]),
+                   float(extra.get("cpu_s", math.nan)))
 
     def extend(self, max_strain: float) -> None:
         """Raise the axial-strain cap to ``max_strain``: a test that stopped at its cap runs
@@ -376,7 +379,7 @@ class BiaxialTest:
         loop (:func:`_test_rows`) that returns to Python every ~``CALL_SECONDS`` of wall time
         (for progress and checkpoints)."""
         sim, st, ref = self.sim, self.sim.state, self.ref
-        t_start = time.perf_counter()
+        t_start, c_start = time.perf_counter(), time.process_time()
         t_ckpt = t_start
         done_here = 0
         rows_per_call = 1
@@ -396,10 +399,12 @@ class BiaxialTest:
             if path is not None and now - t_ckpt >= self.params.checkpoint_interval_s \
                     and self.status == "running":
                 self.wall_s += now - t_start
-                t_start = now
+                self.cpu_s += time.process_time() - c_start
+                t_start, c_start = now, time.process_time()
                 self.save(path)
                 t_ckpt = time.perf_counter()
         self.wall_s += time.perf_counter() - t_start
+        self.cpu_s += time.process_time() - c_start
         if path is not None:
             self.save(path)
         return self.status
@@ -456,7 +461,7 @@ class BiaxialTest:
         """Write the run file: the whole simulation, curves, accumulators and summary."""
         extra = {"format": RUN_FORMAT, "params": self.params.as_dict(), "sample": self.sample,
                  "ref": self.ref, "acc": self.acc.tolist(), "status": self.status,
-                 "wall_s": self.wall_s, "summary": self.summary()}
+                 "wall_s": self.wall_s, "cpu_s": self.cpu_s, "summary": self.summary()}
         for c in CURVE_COLUMNS:
             extra[f"curve_{c}"] = np.asarray(self.rows[c], float)
         save_checkpoint(path, self.sim, extra=extra)

@@ -9,6 +9,7 @@ failed by a campaign, not a bad campaign).
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import time
 
@@ -72,13 +73,14 @@ def validate(size, **params) -> None:
 
 def _start(protocol, size, seed, prep, biax, backend):
     """Prepare one sample (on the CPU) and start its test on ``backend``: (test, prep wall
-    seconds).  The test's first force evaluation runs where the preparation ran."""
-    t0 = time.perf_counter()
+    seconds, prep CPU seconds).  The test's first force evaluation runs where the
+    preparation ran."""
+    t0, c0 = time.perf_counter(), time.process_time()
     sim, summary, _ = prepare(protocol, size, seed, prep)
-    prep_wall = time.perf_counter() - t0
+    prep_wall, prep_cpu = time.perf_counter() - t0, time.process_time() - c0
     test = BiaxialTest.start(sim, biax, summary)
     sim.backend = backend
-    return test, prep_wall
+    return test, prep_wall, prep_cpu
 
 
 def _sample_key(protocol, size, seed, prep, backend) -> list:
@@ -105,20 +107,24 @@ def _resume(checkpoint, key, biax):
 
 
 def _start_or_resume(protocol, size, seed, prep, biax, backend, checkpoint):
-    """(test, prep wall seconds): resumed from ``checkpoint`` when it holds this sample's
-    test, else prepared and started (and saved there at once, when given, so that a stop
-    from then on never repeats the preparation)."""
+    """(test, prep wall seconds, (wall, CPU) seconds spent before this call): resumed from
+    ``checkpoint`` when it holds this sample's test (the earlier cost: its preparation and
+    the test's saved part), else prepared and started (earlier cost 0; saved there at once,
+    when given, so that a stop from then on never repeats the preparation)."""
     key = _sample_key(protocol, size, seed, prep, backend)
     test = _resume(checkpoint, key, biax) if checkpoint else None
     if test is not None:
         test.sim.backend = backend
-        return test, float(test.sample["prep_wall_s"])
-    test, prep_wall = _start(protocol, size, seed, prep, biax, backend)
+        prep_wall = float(test.sample["prep_wall_s"])
+        earlier = (prep_wall + test.wall_s,
+                   float(test.sample.get("prep_cpu_s", math.nan)) + test.cpu_s)
+        return test, prep_wall, earlier
+    test, prep_wall, prep_cpu = _start(protocol, size, seed, prep, biax, backend)
     if checkpoint:
-        test.sample.update(campaign_sample=key, prep_wall_s=prep_wall)
+        test.sample.update(campaign_sample=key, prep_wall_s=prep_wall, prep_cpu_s=prep_cpu)
         os.makedirs(os.path.dirname(os.path.abspath(checkpoint)), exist_ok=True)
         test.save(checkpoint)
-    return test, prep_wall
+    return test, prep_wall, (0.0, 0.0)
 
 
 def _result(test, prep_wall):
@@ -154,14 +160,16 @@ def simulate(size, seed, *, backend: str = "cpu", checkpoint=None, **params):
         from .gpu import require
         require()
     try:
-        test, prep_wall = _start_or_resume(protocol, size, seed, prep, biax, backend,
-                                           checkpoint)
+        test, prep_wall, earlier = _start_or_resume(protocol, size, seed, prep, biax,
+                                                    backend, checkpoint)
         test.run(path=checkpoint)
     except (BlowUpError, EquilibriumError) as exc:
         # this sample failed (its parameters were valid): a campaign records it as failed
         # and goes on, instead of stopping as it does for a bad parameter
         raise SampleFailed(str(exc)) from None
-    return _result(test, prep_wall)
+    result = _result(test, prep_wall)
+    result.resumed_wall_s, result.resumed_cpu_s = earlier
+    return result
 
 
 def prepare_sample(job):

@@ -137,12 +137,13 @@ def advance_tests(tests, max_rows: int | None = None, max_steps: int | None = No
 
 def run_tests(tests, threads: int | None = None):
     """Run the tests ``tests`` together on the device to their stopping rule (one call of
-    :func:`advance_tests`, no checkpoints); each test's ``wall_s`` grows by its share of the
-    batch's wall time (wall / number of tests).  Returns the errors (None for a test that
-    ended normally), in order."""
-    t0 = time.perf_counter()
+    :func:`advance_tests`, no checkpoints); each test's ``wall_s`` and ``cpu_s`` grow by its
+    share of the batch's wall and CPU time (time / number of tests).  Returns the errors
+    (None for a test that ended normally), in order."""
+    t0, c0 = time.perf_counter(), time.process_time()
     res = advance_tests(tests, threads=threads)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     for t in tests:
         t.wall_s += wall / len(tests)
+        t.cpu_s += cpu / len(tests)
     return [err for _, _, err in res]
