@@ -26,7 +26,9 @@ DEM at L = 20: the campaign's samples against the validation study's (docs/data/
 DEM fit method: the depinning law fitted by the specimen MLE and by the joint WLS of the per-size
 means and standard deviations (``repro_dem_methods.json``; the SI does not say which the paper
 used).  DEM size range: the depinning law over L >= 10, 14, 20 (``repro_dem_min_size.json``;
-a range with fewer than 4 sizes is named, not fitted), and the issue's goal (nu_FS within
+a range with fewer than 4 sizes is named, not fitted); which half of the depinning law sets
+nu_FS: the scatter B L^(-1/nu) and the mean sigma_inf + A L^(-1/nu) each fitted alone, under
+both strength readings (``repro_dem_nu_halves.json``); and the issue's goal (nu_FS within
 0.15, sigma_inf within 5 % of Table S1) with the Table S1 values our intervals hold.  A size
 with fewer than 2 samples done (a campaign still running) is left out of the DEM fits and named.  The DEM section's title says whether the store holds every planned sample.
 Damage extra: the effective damage at the peak load and the events per site, per group and
@@ -63,10 +65,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from scipy.optimize import minimize_scalar  # noqa: E402
 
 from sizeeffect.campaign.report import export_frame, fit_frame, fits_json  # noqa: E402
 from sizeeffect.campaign.store import Store  # noqa: E402
 from sizeeffect.errors import InputError  # noqa: E402
+from sizeeffect.scaling import SizeData  # noqa: E402
 from sizeeffect.scaling.laws import Depinning  # noqa: E402
 from sizeeffect.outputs import save_figure  # noqa: E402
 from sizeeffect.scaling.plots import plot_reports  # noqa: E402
@@ -586,6 +590,101 @@ def min_size_rows(store: Path, frame: pd.DataFrame, s1: pd.DataFrame | None,
     return rows + unfitted
 
 
+#: the range of nu_FS searched by the half fits below
+NU_RANGE = (0.2, 5.0)
+
+
+def scatter_half(d: SizeData) -> tuple[float, float]:
+    """(nu, B) of the scatter half of the depinning law alone, s(L) = B L^(-1/nu): the Gaussian
+    likelihood of the specimens about their own per-size means (n - 1 degrees of freedom a
+    size), B in closed form at each nu."""
+    dof = d.n - 1
+
+    def at(nu):
+        x2 = d.sizes ** (-2.0 / nu)
+        b2 = np.sum(d.m2 / x2) / np.sum(dof)
+        return 0.5 * np.sum(dof * np.log(b2 * x2)) + 0.5 * np.sum(d.m2 / (b2 * x2)), b2
+
+    nu = _minimise_nu(lambda v: at(v)[0])
+    return nu, float(np.sqrt(at(nu)[1]))
+
+
+def mean_half(d: SizeData, nu_s: float, b: float) -> tuple[float, float, float]:
+    """(nu, sigma_inf, A) of the mean half alone, mean(L) = sigma_inf + A L^(-1/nu): weighted
+    least squares of the per-size means, each with the standard error s(L)/sqrt(n) of the
+    scatter half's s(L) = b L^(-1/nu_s) (a smooth weight, not a lucky sample s.d.), sigma_inf
+    and A linear at each nu."""
+    w = d.n / (b * d.sizes ** (-1.0 / nu_s)) ** 2
+
+    def at(nu):
+        X = np.column_stack([np.ones_like(d.sizes), d.sizes ** (-1.0 / nu)])
+        coef = np.linalg.solve(X.T @ (w[:, None] * X), X.T @ (w * d.mean))
+        return float(np.sum(w * (d.mean - X @ coef) ** 2)), coef
+
+    nu = _minimise_nu(lambda v: at(v)[0])
+    sig, amp = at(nu)[1]
+    return nu, float(sig), float(amp)
+
+
+def _minimise_nu(f) -> float:
+    """The nu in NU_RANGE minimising f: the best of a log-spaced grid, then refined."""
+    grid = np.geomspace(*NU_RANGE, 121)
+    k = int(np.argmin([f(v) for v in grid]))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    return float(minimize_scalar(f, bounds=(lo, hi), method="bounded").x)
+
+
+def nu_halves(d: SizeData, bootstrap: int) -> dict:
+    """nu_FS of each half of the depinning law fitted alone (:func:`scatter_half`,
+    :func:`mean_half`), with 95 % percentile intervals from ``bootstrap`` stratified replicates
+    (seed 0)."""
+    def both(data):
+        nu_s, b = scatter_half(data)
+        return nu_s, mean_half(data, nu_s, b)[0]
+
+    est = both(d)
+    rng = np.random.default_rng(np.random.SeedSequence(0))
+    reps = np.array([both(d.resample(rng)) for _ in range(bootstrap)]) if bootstrap else None
+    out = {}
+    for k, name in enumerate(("scatter", "mean")):
+        ci = (np.percentile(reps[:, k], [2.5, 97.5]).tolist() if reps is not None
+              else [float("nan")] * 2)
+        out[name] = {"nu": est[k], "ci95": ci,
+                     "at_bound": bool(min(abs(est[k] - v) for v in NU_RANGE) < 1e-3)}
+    return out
+
+
+def halves_rows(frames: dict, s1: pd.DataFrame | None, bootstrap: int) -> list[list]:
+    """Per protocol, strength reading (``frames``: reading -> export frame) and smallest size
+    of :data:`HALVES_MIN_SIZES`: nu_FS of the scatter half and of the mean half of the law, each
+    fitted alone; writes docs/data/repro_dem_nu_halves.json."""
+    def fmt(h):
+        lo, hi = h["ci95"]
+        return (f"{h['nu']:.3g} [{lo:.3g}, {hi:.3g}]"
+                + (f" (at the bound {NU_RANGE[1]:g} or {NU_RANGE[0]:g})" if h["at_bound"] else ""))
+
+    rows, doc = [], {}
+    protocols = sorted(next(iter(frames.values()))["protocol"].unique())
+    for proto in protocols:
+        for reading, frame in frames.items():
+            for lmin in HALVES_MIN_SIZES:
+                sub = frame[(frame["protocol"] == proto) & (frame["size"] >= lmin)]
+                d = SizeData.from_frame(sub.reset_index(drop=True), "size", "strength",
+                                        f"{proto} ({reading}, L >= {lmin})")
+                h = nu_halves(d, bootstrap)
+                doc[f"{proto} | {reading} | L >= {lmin}"] = h
+                ref = (f"{s1.loc[proto, 'nu_FS']:g}" if s1 is not None and proto in s1.index
+                       else "—")
+                rows.append([proto, reading, f"{d.sizes.min():g}-{d.sizes.max():g}",
+                             f"{int(d.n.sum())}", fmt(h["scatter"]), fmt(h["mean"]), ref])
+    (DATA / "repro_dem_nu_halves.json").write_text(json.dumps(doc, indent=1, default=float))
+    return rows
+
+
+#: smallest sizes of the half fits
+HALVES_MIN_SIZES = (10, 20)
+
+
 #: the issue's goal: nu_FS within this of Table S1's, sigma_inf within this fraction
 GOAL_NU, GOAL_SIGMA = 0.15, 0.05
 
@@ -956,6 +1055,14 @@ def main(argv=None):
             out.append(md_table(["protocol", "L", "sizes", "samples", "nu_FS", "A", "B", "L_A",
                                  "L_B", "sigma_inf"],
                                 min_size_rows(store, subset, s1, a.bootstrap)) + "\n")
+            out.append("### DEM: which half of the law sets nu_FS (the scatter B L^(-1/nu) "
+                       "and the mean sigma_inf + A L^(-1/nu), each fitted alone)\n")
+            readings = {"whole test": subset,
+                        f"first {a.window:.0%}": windowed_strengths(store, subset, a.window)}
+            out.append(md_table(["protocol", "strength reading", "L", "samples",
+                                 "nu_FS of the scatter alone", "nu_FS of the mean alone",
+                                 "Table S1 nu_FS"],
+                                halves_rows(readings, s1, a.bootstrap)) + "\n")
             out.append(f"### DEM: the goal (nu_FS within ±{GOAL_NU} and sigma_inf within "
                        f"{GOAL_SIGMA:.0%} of Table S1) and which Table S1 values our 95 % "
                        f"intervals hold (all sizes)\n")
