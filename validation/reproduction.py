@@ -507,14 +507,14 @@ def windowed_strengths(store_dir: Path, frame: pd.DataFrame, window: float) -> p
     return out
 
 
-def dem_window_fits(store_dir: Path, frame: pd.DataFrame, window: float, bootstrap: int) -> dict:
-    """Fit every law to the windowed strengths of each protocol (as :func:`fit_store`)."""
+def dem_window_fits(store_dir: Path, early: pd.DataFrame, window: float, bootstrap: int) -> dict:
+    """Fit every law to each protocol's strengths read over the first ``window`` (``early``:
+    :func:`windowed_strengths` of the samples), as :func:`fit_store` does."""
     store = Store.open(store_dir)
     try:
         groups = store.groups()
     finally:
         store.close()
-    early = windowed_strengths(store_dir, frame, window)
     fits = fit_frame(early, groups, f"{source_label(store_dir)} (peak over {window:.0%})",
                      "all", "mle", bootstrap, 0, 2.0)
     write_fits(fits, "repro_dem_window_fit", window=window)
@@ -661,7 +661,7 @@ def halves_rows(frames: dict, s1: pd.DataFrame | None, bootstrap: int) -> list[l
     def fmt(h):
         lo, hi = h["ci95"]
         return (f"{h['nu']:.3g} [{lo:.3g}, {hi:.3g}]"
-                + (f" (at the bound {NU_RANGE[1]:g} or {NU_RANGE[0]:g})" if h["at_bound"] else ""))
+                + (" (at the search's bound)" if h["at_bound"] else ""))
 
     rows, doc = [], {}
     protocols = sorted(next(iter(frames.values()))["protocol"].unique())
@@ -1034,10 +1034,11 @@ def main(argv=None):
                             comparison_rows(fits)) + "\n")
         if name == "dem":
             try:
-                early = dem_window_fits(store, subset, a.window, a.bootstrap)
+                early_frame = windowed_strengths(store, subset, a.window)
             except InputError as exc:
                 out.append(f"strength-reading check not done: {exc}\n")
                 continue
+            early = dem_window_fits(store, early_frame, a.window, a.bootstrap)
             out.append(f"### DEM, strength read as the peak of q over the first {a.window:.0%}\n")
             out.append(md_table(header, fit_rows(early, s1, key)) + "\n")
             out.append(md_table(["group", "preferred", "ΔAIC of the others"],
@@ -1057,8 +1058,7 @@ def main(argv=None):
                                 min_size_rows(store, subset, s1, a.bootstrap)) + "\n")
             out.append("### DEM: which half of the law sets nu_FS (the scatter B L^(-1/nu) "
                        "and the mean sigma_inf + A L^(-1/nu), each fitted alone)\n")
-            readings = {"whole test": subset,
-                        f"first {a.window:.0%}": windowed_strengths(store, subset, a.window)}
+            readings = {"whole test": subset, f"first {a.window:.0%}": early_frame}
             out.append(md_table(["protocol", "strength reading", "L", "samples",
                                  "nu_FS of the scatter alone", "nu_FS of the mean alone",
                                  "Table S1 nu_FS"],
